@@ -1,0 +1,15 @@
+//! The contract between the wcsph processes.
+//!
+//! Everything that more than one process must agree on lives here and only here:
+//! - [`scene`]: the scene file format (TOML, parsed with serde) and its validation;
+//! - [`messages`]: the `#[repr(C)]` layouts sent over iceoryx2 shared memory;
+//! - [`services`]: the iceoryx2 service names, under a per-run prefix;
+//! - [`units`]: units and conventions (SI, y up, gravity along -y by default).
+//!
+//! A renderer or exporter written by someone else needs only this crate and
+//! `docs/protocol.md`.
+
+pub mod messages;
+pub mod scene;
+pub mod services;
+pub mod units;

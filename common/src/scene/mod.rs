@@ -1,0 +1,289 @@
+//! Scene files: TOML parsed with serde into these types, then validated.
+//!
+//! A scene names the domain, the particle spacing, the fluid blocks, the static
+//! boundaries, the physics, the effects switched on, and the output. See the
+//! README's scene reference; `scenes/` has examples.
+
+mod error;
+mod load;
+mod validate;
+pub mod formula;
+
+pub use error::{SceneError, SceneErrorKind};
+pub use load::{Override, load_scene, parse_scene};
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+use crate::units::{DEFAULT_GRAVITY, WATER_DENSITY};
+
+/// A whole scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, used in progress output and default export folders.
+    #[serde(default)]
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Particle spacing, m: the edge of the cube one fluid particle fills.
+    pub spacing: f64,
+    /// The simulated region; no particle may leave it.
+    pub domain: Domain,
+    #[serde(default)]
+    pub physics: Physics,
+    #[serde(default)]
+    pub effects: Effects,
+    /// Fluid blocks, filled with particles on a cubic lattice of `spacing`.
+    #[serde(default)]
+    pub fluid: Vec<FluidBlock>,
+    /// Static boundaries, sampled into boundary particles.
+    #[serde(default)]
+    pub boundary: Vec<Boundary>,
+    #[serde(default)]
+    pub output: Output,
+    /// Folder of the scene file; relative paths (images, meshes) resolve against it.
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+/// An axis-aligned box in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+/// Smoothing kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelKind {
+    /// Cubic spline (Monaghan 1992), the default.
+    #[default]
+    CubicSpline,
+    /// Wendland C2 (Wendland 1995).
+    WendlandC2,
+}
+
+/// Solver physics and numerics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Physics {
+    /// Rest density rho0, kg/m^3.
+    pub rest_density: f64,
+    /// Gravity, m/s^2.
+    pub gravity: [f64; 3],
+    pub kernel: KernelKind,
+    /// Support radius of the kernel in units of `spacing`.
+    pub support_factor: f64,
+    /// Speed of sound c0 = c0_factor * (largest speed the scene can reach).
+    pub c0_factor: f64,
+    /// The largest speed the scene can reach, m/s; derived as sqrt(2 g H) + |v0|max when absent.
+    pub max_speed: Option<f64>,
+    /// Exponent k2 of the state equation (eq. 6).
+    pub gamma: f64,
+    /// CFL factor lambda of the acoustic limit dt = lambda h / (c0 + v_max).
+    pub cfl: f64,
+    /// A fixed time step, s, instead of the adaptive one.
+    pub dt: Option<f64>,
+    /// Clamp negative pressures to zero (avoids the tensile instability at free surfaces).
+    pub clamp_negative_pressure: bool,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Self {
+            rest_density: WATER_DENSITY,
+            gravity: DEFAULT_GRAVITY,
+            kernel: KernelKind::CubicSpline,
+            support_factor: 2.0,
+            c0_factor: 10.0,
+            max_speed: None,
+            gamma: 7.0,
+            cfl: 0.4,
+            dt: None,
+            clamp_negative_pressure: true,
+        }
+    }
+}
+
+/// The optional effects; each is off unless its table is present.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Effects {
+    /// Laplacian viscosity (eqs. 8-9), `[effects.viscosity]`.
+    pub viscosity: Option<Viscosity>,
+}
+
+/// Viscosity by the Laplacian form (eq. 9).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Viscosity {
+    /// Kinematic viscosity between fluid particles eta, m^2/s.
+    pub fluid: f64,
+    /// Kinematic viscosity against boundaries, m^2/s.
+    pub boundary: f64,
+}
+
+/// A block of fluid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FluidBlock {
+    /// An axis-aligned box.
+    Box {
+        min: [f64; 3],
+        max: [f64; 3],
+        #[serde(default)]
+        velocity: [f64; 3],
+    },
+    /// A ball.
+    Sphere {
+        center: [f64; 3],
+        radius: f64,
+        #[serde(default)]
+        velocity: [f64; 3],
+    },
+}
+
+impl FluidBlock {
+    /// Bounding box of the block.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        match self {
+            FluidBlock::Box { min, max, .. } => (*min, *max),
+            FluidBlock::Sphere { center, radius, .. } => (
+                center.map(|c| c - radius),
+                center.map(|c| c + radius),
+            ),
+        }
+    }
+
+    pub fn velocity(&self) -> [f64; 3] {
+        match self {
+            FluidBlock::Box { velocity, .. } | FluidBlock::Sphere { velocity, .. } => *velocity,
+        }
+    }
+}
+
+/// A static boundary, sampled into boundary particles at the particle spacing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Boundary {
+    /// An open-top tank: floor at `min.y` and four walls; the fluid lives inside.
+    Tank { min: [f64; 3], max: [f64; 3] },
+    /// A closed solid box (an obstacle); the fluid stays outside.
+    Box { min: [f64; 3], max: [f64; 3] },
+    /// A finite rectangle through `point` with normal `normal` and edge lengths `size`.
+    Plane {
+        point: [f64; 3],
+        normal: [f64; 3],
+        size: [f64; 2],
+    },
+    /// Terrain y = f(x, z) over the rectangle [min, max] in (x, z), from a grayscale PNG
+    /// (black = `height[0]`, white = `height[1]`) or from a formula in x and z.
+    Heightfield {
+        min: [f64; 2],
+        max: [f64; 2],
+        #[serde(default)]
+        image: Option<PathBuf>,
+        #[serde(default)]
+        height: Option<[f64; 2]>,
+        #[serde(default)]
+        formula: Option<String>,
+    },
+    /// A closed triangle mesh from an OBJ file, scaled then translated.
+    Mesh {
+        path: PathBuf,
+        #[serde(default = "one")]
+        scale: f64,
+        #[serde(default)]
+        translate: [f64; 3],
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// What to run and what to write.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Output frames per simulated second.
+    pub fps: f64,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self {
+            duration: 1.0,
+            fps: 60.0,
+        }
+    }
+}
+
+impl Scene {
+    /// Height of the fluid's highest point above the lowest point it can fall to,
+    /// measured along gravity: the H of sqrt(2 g H).
+    pub fn fall_height(&self) -> f64 {
+        let g = self.physics.gravity;
+        let g_len = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        if g_len == 0.0 {
+            return 0.0;
+        }
+        let down = g.map(|c| c / g_len);
+        // Lowest reachable point: the domain corner furthest along gravity.
+        let lowest = (0..3)
+            .map(|a| {
+                if down[a] > 0.0 {
+                    self.domain.max[a] * down[a]
+                } else {
+                    self.domain.min[a] * down[a]
+                }
+            })
+            .sum::<f64>();
+        let highest = self
+            .fluid
+            .iter()
+            .map(|b| {
+                let (lo, hi) = b.bounds();
+                (0..3)
+                    .map(|a| if down[a] > 0.0 { lo[a] * down[a] } else { hi[a] * down[a] })
+                    .sum::<f64>()
+            })
+            .fold(f64::INFINITY, f64::min);
+        (lowest - highest).max(0.0)
+    }
+
+    /// The largest speed the scene can reach: `physics.max_speed`, or sqrt(2 g H) plus
+    /// the largest initial speed.
+    pub fn max_speed(&self) -> f64 {
+        if let Some(v) = self.physics.max_speed {
+            return v;
+        }
+        let g = self.physics.gravity;
+        let g_len = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let v0 = self
+            .fluid
+            .iter()
+            .map(|b| {
+                let v = b.velocity();
+                (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+            })
+            .fold(0.0, f64::max);
+        (2.0 * g_len * self.fall_height()).sqrt() + v0
+    }
+
+    /// Speed of sound c0 = c0_factor * max_speed (never below a small floor).
+    pub fn speed_of_sound(&self) -> f64 {
+        (self.physics.c0_factor * self.max_speed()).max(1e-3)
+    }
+
+    /// Kernel support radius, m.
+    pub fn support_radius(&self) -> f64 {
+        self.physics.support_factor * self.spacing
+    }
+}

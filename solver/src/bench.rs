@@ -1,0 +1,144 @@
+//! `wcsph bench`: throughput, phase shares and peak memory of the solver on the
+//! dam break at several sizes and thread counts.
+//!
+//! The scene is a 3D dam break: a column a x 2a x a against the low-x wall of a
+//! tank 5a x 3a x a, with viscosity on, as in `scenes/dam_break.toml`.
+
+use std::time::{Duration, Instant};
+
+use common::scene::{Boundary, Domain, Effects, FluidBlock, Output, Physics, Scene, Viscosity};
+
+use crate::simulation::Simulation;
+
+/// The benchmark dam break with about `target` fluid particles.
+pub fn dam_break_scene(target: usize) -> Scene {
+    let dx = 0.01;
+    let cells = ((target as f64 / 2.0).cbrt()).round().max(2.0);
+    let a = cells * dx;
+    Scene {
+        name: format!("bench_dam_break_{target}"),
+        description: String::new(),
+        spacing: dx,
+        domain: Domain { min: [-2.0 * dx; 3], max: [5.0 * a + 2.0 * dx, 3.0 * a + 2.0 * dx, a + 2.0 * dx] },
+        physics: Physics::default(),
+        effects: Effects { viscosity: Some(Viscosity { fluid: 1e-4, boundary: 0.0 }) },
+        fluid: vec![FluidBlock::Box { min: [0.0; 3], max: [a, 2.0 * a, a], velocity: [0.0; 3] }],
+        boundary: vec![Boundary::Tank { min: [0.0; 3], max: [5.0 * a, 3.0 * a, a] }],
+        output: Output { duration: 1.0, fps: 60.0 },
+        base_dir: Default::default(),
+    }
+}
+
+/// One measurement.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    pub fluid: usize,
+    pub boundary: usize,
+    pub threads: usize,
+    pub steps: u64,
+    pub wall: Duration,
+    /// (phase, share of the wall time).
+    pub shares: Vec<(String, f64)>,
+    /// Peak resident memory above the process's baseline, per fluid particle, bytes.
+    pub peak_bytes_per_particle: Option<f64>,
+}
+
+impl BenchResult {
+    pub fn particle_steps_per_second(&self) -> f64 {
+        self.fluid as f64 * self.steps as f64 / self.wall.as_secs_f64()
+    }
+}
+
+fn proc_status_kib(key: &str) -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Resets the kernel's peak-RSS mark to the current RSS (Linux).
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// Runs `warmup` then `steps` steps of the dam break with `target` particles on `threads` threads.
+pub fn measure(target: usize, threads: usize, warmup: u64, steps: u64) -> Result<BenchResult, String> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    pool.install(|| {
+        let scene = dam_break_scene(target);
+        let can_reset = reset_peak_rss();
+        let base = proc_status_kib("VmRSS:");
+        let mut sim = Simulation::new(&scene)?;
+        for _ in 0..warmup {
+            sim.step(f64::INFINITY).map_err(|b| b.to_string())?;
+        }
+        sim.times = crate::simulation::PhaseTimes {
+            effects: sim.times.effects.iter().map(|(n, _, _)| (*n, Duration::ZERO, 0)).collect(),
+            ..Default::default()
+        };
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step(f64::INFINITY).map_err(|b| b.to_string())?;
+        }
+        let wall = start.elapsed();
+        let peak = proc_status_kib("VmHWM:");
+        let w = wall.as_secs_f64();
+        let t = &sim.times;
+        let mut shares = vec![
+            ("neighbours".to_string(), t.neighbours.as_secs_f64() / w),
+            ("density".to_string(), t.density.as_secs_f64() / w),
+            ("forces".to_string(), t.forces.as_secs_f64() / w),
+        ];
+        for (name, d, _) in &t.effects {
+            shares.push((name.to_string(), d.as_secs_f64() / w));
+        }
+        shares.push(("integrate".to_string(), t.integrate.as_secs_f64() / w));
+        let n = sim.fluid.len();
+        let peak_bytes_per_particle = match (can_reset, base, peak) {
+            (true, Some(b), Some(p)) => Some((p - b) * 1024.0 / n as f64),
+            _ => None,
+        };
+        Ok(BenchResult { fluid: n, boundary: sim.boundary.len(), threads, steps, wall, shares, peak_bytes_per_particle })
+    })
+}
+
+/// Runs and prints the whole benchmark.
+pub fn run(sizes: &[usize], threads: &[usize], steps: u64) -> Result<(), String> {
+    println!("dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on), {steps} steps after 20 warm-up steps");
+    println!(
+        "{:>8} {:>8} {:>7} {:>12} {:>10}  {:<58} {:>10}",
+        "fluid", "boundary", "threads", "M p-steps/s", "ns/p-step", "phase shares", "peak B/p"
+    );
+    let mut per_step = Vec::new();
+    for &size in sizes {
+        for &th in threads {
+            let r = measure(size, th, 20, steps)?;
+            let shares = r.shares.iter().map(|(n, s)| format!("{n} {:.0}%", 100.0 * s)).collect::<Vec<_>>().join(" ");
+            let ns = 1e9 / r.particle_steps_per_second();
+            println!(
+                "{:>8} {:>8} {:>7} {:>12.3} {:>10.1}  {:<58} {:>10}",
+                r.fluid,
+                r.boundary,
+                th,
+                r.particle_steps_per_second() / 1e6,
+                ns,
+                shares,
+                r.peak_bytes_per_particle.map(|b| format!("{b:.0}")).unwrap_or_else(|| "n/a".into())
+            );
+            per_step.push((r.fluid, th, ns));
+        }
+    }
+    for &th in threads {
+        let runs: Vec<_> = per_step.iter().filter(|r| r.1 == th).collect();
+        if let (Some(first), Some(last)) = (runs.first(), runs.last())
+            && runs.len() > 1
+        {
+            println!(
+                "scaling, {th} thread(s): time per particle-step at {} is {:.2}x that at {}",
+                last.0,
+                last.2 / first.2,
+                first.0
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,224 @@
+//! Static boundaries as boundary particles (Akinci et al. 2012).
+//!
+//! Each boundary of the scene is sampled at the particle spacing. Every sample b
+//! gets the volume-based mass psi_b = rho0 / sum_k W_bk (Akinci 2012, eq. 5),
+//! summed over all boundary samples k near b, so that unevenly sampled or
+//! overlapping boundaries still contribute the density of a full fluid layer.
+
+pub mod heightfield;
+pub mod mesh;
+pub mod shapes;
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+use common::scene::{Boundary, Scene};
+
+use crate::grid::{Grid, permute};
+use crate::kernel::Kernel;
+use heightfield::Heightfield;
+use mesh::TriangleMesh;
+
+/// One boundary of the scene.
+#[derive(Debug, Clone)]
+pub struct BoundaryObject {
+    /// `boundary[i] (tank)` etc., for messages.
+    pub name: String,
+    /// Number of samples.
+    pub samples: usize,
+    /// Whether fluid may lie on both sides (planes, meshes) or only on the normals' side.
+    pub two_sided: bool,
+}
+
+/// The region a boundary makes solid, for removing fluid that starts inside it.
+pub enum Solid {
+    /// Thin boundaries (tanks, planes) remove only fluid that starts too close to them.
+    None,
+    Box { min: DVec3, max: DVec3 },
+    Heightfield(Heightfield),
+    Mesh(TriangleMesh),
+}
+
+impl Solid {
+    pub fn contains(&self, p: DVec3) -> bool {
+        match self {
+            Solid::None => false,
+            Solid::Box { min, max } => p.cmpgt(*min).all() && p.cmplt(*max).all(),
+            Solid::Heightfield(hf) => hf.below(p),
+            Solid::Mesh(m) => m.contains(p),
+        }
+    }
+}
+
+/// All static boundary samples, sorted by grid cell.
+pub struct BoundarySet {
+    /// Sample positions, m.
+    pub x: Vec<Vec3>,
+    /// Unit surface normal of each sample, on the fluid's side for one-sided objects.
+    pub n: Vec<Vec3>,
+    /// Akinci volume-mass psi_b, kg.
+    pub psi: Vec<f32>,
+    /// Index into `objects` of each sample.
+    pub object: Vec<u16>,
+    pub objects: Vec<BoundaryObject>,
+    /// The grid, sorted once on `x`.
+    pub grid: Grid,
+    /// Solids, for fluid removal at start.
+    pub solids: Vec<Solid>,
+    /// Samples dropped because they lay outside the grid.
+    pub dropped: usize,
+}
+
+impl BoundarySet {
+    /// Samples every boundary of `scene` into a grid of the given geometry.
+    pub fn build(scene: &Scene, kernel: &Kernel, mut grid: Grid) -> Result<Self, String> {
+        let spacing = scene.spacing;
+        let mut x = Vec::new();
+        let mut normal = Vec::new();
+        let mut object = Vec::new();
+        let mut objects = Vec::new();
+        let mut solids = Vec::new();
+        let mut dropped = 0;
+        for (i, b) in scene.boundary.iter().enumerate() {
+            let mut pts = Vec::new();
+            let (kind, two_sided, solid) = match b {
+                Boundary::Tank { min, max } => {
+                    // Samples half a spacing outside the walls: the fluid's first layer
+                    // then starts one spacing from them, where the Akinci boundary
+                    // restores nearly the rest density (a layer at half a spacing
+                    // would compress it by ~50 %).
+                    let out = DVec3::new(0.5, 0.5, 0.5) * spacing;
+                    let top = DVec3::new(max[0], max[1], max[2]) + DVec3::new(out.x, 0.0, out.z);
+                    shapes::sample_tank(&mut pts, DVec3::from(*min) - out, top, spacing);
+                    ("tank", false, Solid::None)
+                }
+                Boundary::Box { min, max } => {
+                    let out = DVec3::splat(0.5 * spacing);
+                    shapes::sample_box(&mut pts, DVec3::from(*min) - out, DVec3::from(*max) + out, spacing);
+                    ("box", false, Solid::Box { min: DVec3::from(*min), max: DVec3::from(*max) })
+                }
+                Boundary::Plane { point, normal, size } => {
+                    shapes::sample_plane(&mut pts, DVec3::from(*point), DVec3::from(*normal), *size, spacing);
+                    ("plane", true, Solid::None)
+                }
+                Boundary::Heightfield { min, max, image, height, formula } => {
+                    let hf = match (image, formula) {
+                        (Some(img), _) => Heightfield::from_png(&scene.base_dir.join(img), *min, *max, height.unwrap_or([0.0, 1.0]), spacing),
+                        (None, Some(f)) => Heightfield::from_fn(*min, *max, spacing, |x, z| common::scene::formula::eval_height(f, x, z)),
+                        (None, None) => Err("a heightfield needs `image` or `formula`".to_string()),
+                    }
+                    .map_err(|e| format!("boundary[{i}] (heightfield): {e}"))?;
+                    hf.sample(&mut pts, spacing);
+                    ("heightfield", false, Solid::Heightfield(hf))
+                }
+                Boundary::Mesh { path, scale, translate } => {
+                    let m = TriangleMesh::load_obj(&scene.base_dir.join(path), *scale, DVec3::from(*translate))
+                        .map_err(|e| format!("boundary[{i}] (mesh): {e}"))?;
+                    m.sample(&mut pts, spacing);
+                    ("mesh", true, Solid::Mesh(m))
+                }
+            };
+            shapes::dedupe(&mut pts, spacing);
+            let before = x.len();
+            for s in pts {
+                let p = s.x.as_vec3();
+                if grid.contains(p) {
+                    x.push(p);
+                    normal.push(s.n.as_vec3());
+                    object.push(i as u16);
+                } else {
+                    dropped += 1;
+                }
+            }
+            objects.push(BoundaryObject { name: format!("boundary[{i}] ({kind})"), samples: x.len() - before, two_sided });
+            solids.push(solid);
+        }
+
+        // Sort samples by cell once: they never move.
+        let n = x.len();
+        let mut cell = vec![0; n];
+        let mut perm = vec![0; n];
+        grid.sort(&x, &mut cell, &mut perm);
+        let mut scratch = vec![Vec3::ZERO; n];
+        permute(&mut x, &mut scratch, &perm);
+        permute(&mut normal, &mut scratch, &perm);
+        let mut scratch = vec![0u16; n];
+        permute(&mut object, &mut scratch, &perm);
+
+        // Akinci 2012, eq. 5: psi_b = rho0 / sum_k W_bk, scaled by the flat-wall share.
+        let rho0 = scene.physics.rest_density as f32;
+        let share = flat_wall_share(kernel, spacing as f32);
+        let h2 = kernel.support_radius2();
+        let psi = (0..n)
+            .into_par_iter()
+            .map(|b| {
+                let xb = x[b];
+                let mut sum = 0.0;
+                grid.for_each_neighbour_range(grid.coords(xb), |range| {
+                    for k in range {
+                        let r2 = (xb - x[k]).length_squared();
+                        if r2 < h2 {
+                            sum += kernel.w(r2.sqrt());
+                        }
+                    }
+                });
+                share * rho0 / sum
+            })
+            .collect();
+        Ok(Self { x, n: normal, psi, object, objects, grid, solids, dropped })
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Distance from `p` to the nearest sample, if one is within the support radius.
+    pub fn nearest_distance(&self, p: Vec3, support_radius: f32) -> Option<f32> {
+        let mut best = f32::INFINITY;
+        self.grid.for_each_neighbour_range(self.grid.coords(p), |range| {
+            for k in range {
+                best = best.min((p - self.x[k]).length());
+            }
+        });
+        (best < support_radius).then_some(best)
+    }
+
+    /// Whether `p` lies inside one of the solids.
+    pub fn inside_solid(&self, p: DVec3) -> bool {
+        self.solids.iter().any(|s| s.contains(p))
+    }
+}
+
+/// The factor that makes a flat wall of one sample layer give exactly the rest
+/// density to a fluid particle of the initial lattice one spacing from it.
+///
+/// Akinci's psi_b = rho0 / sum_k W_bk lets the wall stand in for the fluid
+/// missing beyond it, but with a support of two spacings it over-supplies it
+/// (by about 6 % at one spacing, and 50 % at half a spacing), which would start
+/// every wall-adjacent particle compressed. This factor is computed once from
+/// lattice sums: (rho0 - fluid-side density) / (wall density before scaling),
+/// both in units of rho0 so it depends only on the kernel and spacing ratio.
+pub fn flat_wall_share(kernel: &Kernel, spacing: f32) -> f32 {
+    let reach = (kernel.support_radius / spacing).ceil() as i32 + 1;
+    // Sum over a square lattice layer at normal offset d of W.
+    let layer = |d: f32| -> f64 {
+        let mut s = 0.0;
+        for i in -reach..=reach {
+            for j in -reach..=reach {
+                let r = (((i * i + j * j) as f32) * spacing * spacing + d * d).sqrt();
+                s += kernel.w(r) as f64;
+            }
+        }
+        s
+    };
+    let full: f64 = (-reach..=reach).map(|k| layer(k as f32 * spacing)).sum();
+    // Fluid side: the particle's own layer and those beyond it (relative density).
+    let fluid_side: f64 = (0..=reach).map(|k| layer(k as f32 * spacing)).sum::<f64>() / full;
+    // Wall one spacing away, with psi = rho0 / layer(0): relative density layer(dx) / layer(0).
+    let wall = layer(spacing) / layer(0.0);
+    ((1.0 - fluid_side) / wall) as f32
+}

@@ -1,0 +1,150 @@
+//! Smoothing kernels W(r, h) with compact support radius h, and their gradients.
+
+use common::scene::KernelKind;
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// A kernel with its support radius baked in.
+#[derive(Debug, Clone, Copy)]
+pub struct Kernel {
+    kind: KernelKind,
+    /// Support radius h: W(r) = 0 for r >= h.
+    pub support_radius: f32,
+    h2: f32,
+    inv_h: f32,
+    sigma: f32,
+}
+
+impl Kernel {
+    pub fn new(kind: KernelKind, support_radius: f32) -> Self {
+        let h = support_radius;
+        let sigma = match kind {
+            // Monaghan 1992, written with q = r / h on [0, 1] (as in SPlisHSPlasH).
+            KernelKind::CubicSpline => 8.0 / (PI * h * h * h),
+            // Wendland 1995, C2 in 3D: 21 / (2 pi h^3) (1 - q)^4 (1 + 4 q).
+            KernelKind::WendlandC2 => 21.0 / (2.0 * PI * h * h * h),
+        };
+        Self { kind, support_radius: h, h2: h * h, inv_h: 1.0 / h, sigma }
+    }
+
+    pub fn kind(&self) -> KernelKind {
+        self.kind
+    }
+
+    /// W(r) for a distance r.
+    #[inline(always)]
+    pub fn w(&self, r: f32) -> f32 {
+        let q = r * self.inv_h;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        match self.kind {
+            // Branch-free: 6 (q^3 - q^2) + 1 on [0, 1/2] and 2 (1 - q)^3 on [1/2, 1] are
+            // 2 (1 - q)^3 - 8 (1/2 - q)_+^3.
+            KernelKind::CubicSpline => {
+                let t = 1.0 - q;
+                let u = (0.5 - q).max(0.0);
+                self.sigma * (2.0 * t * t * t - 8.0 * u * u * u)
+            }
+            KernelKind::WendlandC2 => {
+                let t = 1.0 - q;
+                let t2 = t * t;
+                self.sigma * t2 * t2 * (1.0 + 4.0 * q)
+            }
+        }
+    }
+
+    /// dW/dr at r (negative inside the support).
+    #[inline(always)]
+    pub fn dw_dr(&self, r: f32) -> f32 {
+        let q = r * self.inv_h;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        let s = self.sigma * self.inv_h;
+        match self.kind {
+            KernelKind::CubicSpline => {
+                let t = 1.0 - q;
+                let u = (0.5 - q).max(0.0);
+                s * (24.0 * u * u - 6.0 * t * t)
+            }
+            KernelKind::WendlandC2 => {
+                let t = 1.0 - q;
+                s * -20.0 * q * t * t * t
+            }
+        }
+    }
+
+    /// grad_i W(x_i - x_j) for x_ij = x_i - x_j at distance r = |x_ij| (r > 0).
+    #[inline(always)]
+    pub fn grad_w(&self, x_ij: Vec3, r: f32) -> Vec3 {
+        if r <= 1e-12 * self.support_radius {
+            return Vec3::ZERO;
+        }
+        x_ij * (self.dw_dr(r) / r)
+    }
+
+    /// Squared support radius, for neighbour tests.
+    #[inline(always)]
+    pub fn support_radius2(&self) -> f32 {
+        self.h2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KINDS: [KernelKind; 2] = [KernelKind::CubicSpline, KernelKind::WendlandC2];
+
+    /// Midpoint-rule integral of W over a cube lattice covering the support.
+    fn integral(k: &Kernel, n: i32) -> f64 {
+        let h = k.support_radius as f64;
+        let d = 2.0 * h / n as f64;
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                for l in 0..n {
+                    let p = [i, j, l].map(|c| -h + (c as f64 + 0.5) * d);
+                    let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+                    sum += k.w(r as f32) as f64;
+                }
+            }
+        }
+        sum * d * d * d
+    }
+
+    #[test]
+    fn kernels_integrate_to_one() {
+        for kind in KINDS {
+            for h in [0.02, 1.0] {
+                let k = Kernel::new(kind, h);
+                let i = integral(&k, 120);
+                assert!((i - 1.0).abs() < 2e-3, "{kind:?} h={h}: integral {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn gradients_match_finite_differences() {
+        for kind in KINDS {
+            let h = 0.1;
+            let k = Kernel::new(kind, h);
+            let eps = 1e-4 * h;
+            for &(x, y, z) in &[(0.01, 0.02, 0.03), (0.04, -0.03, 0.01), (-0.06, 0.05, 0.02), (0.0, 0.0, 0.09)] {
+                let p = Vec3::new(x, y, z);
+                let g = k.grad_w(p, p.length());
+                for axis in 0..3 {
+                    let mut e = Vec3::ZERO;
+                    e[axis] = eps;
+                    let fd = (k.w((p + e).length()) - k.w((p - e).length())) / (2.0 * eps);
+                    let scale = k.dw_dr(0.5 * h).abs();
+                    assert!((fd - g[axis]).abs() < 2e-3 * scale, "{kind:?} at {p} axis {axis}: fd {fd} vs {}", g[axis]);
+                }
+            }
+            // Vanishes at and beyond the support radius.
+            assert_eq!(k.w(h), 0.0);
+            assert_eq!(k.grad_w(Vec3::new(h, 0.0, 0.0), h), Vec3::ZERO);
+        }
+    }
+}

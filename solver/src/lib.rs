@@ -1,0 +1,19 @@
+//! wcsph-solver: the weakly compressible SPH fluid solver.
+//!
+//! The step ([`simulation::Simulation::step`]) follows the thesis's Algorithm 3.1
+//! (../shared/seed/NOTES.md, equations 1 and 5-9); boundaries follow Akinci et
+//! al. 2012. The fluid process ([`process`]) runs a scene, exports frames and
+//! publishes them over iceoryx2.
+
+pub mod boundary;
+pub mod effects;
+pub mod fluid;
+pub mod grid;
+pub mod kernel;
+pub mod neighbours;
+pub mod simulation;
+pub mod stats;
+pub mod timestep;
+pub mod export;
+pub mod process;
+pub mod bench;

@@ -1,0 +1,89 @@
+//! The fluid process: runs a scene to its end (or until stopped), exporting and
+//! publishing each output frame, and prints a summary.
+
+mod progress;
+pub mod publisher;
+mod summary;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use common::messages::{FluidParticle, FrameHeader};
+use common::scene::Scene;
+
+use crate::export::Exporter;
+use crate::simulation::Simulation;
+pub use progress::ProgressMode;
+use publisher::FramePublisher;
+pub use summary::Summary;
+
+/// How to run a scene.
+pub struct RunConfig<'a> {
+    /// Export folder for PLY frames and frames.csv.
+    pub export: Option<PathBuf>,
+    /// Publisher of frames over iceoryx2.
+    pub publisher: Option<FramePublisher>,
+    /// Set from another thread (Ctrl-C) to stop after the current step.
+    pub stop: &'a AtomicBool,
+    pub progress: ProgressMode,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    Finished,
+    Stopped,
+}
+
+/// Runs `scene` for `scene.output.duration` seconds.
+pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), String> {
+    let setup = Instant::now();
+    let mut sim = Simulation::new(scene)?;
+    let setup_time = setup.elapsed();
+    let mut exporter = config.export.as_deref().map(Exporter::new).transpose()?;
+    let duration = scene.output.duration;
+    let frame_dt = 1.0 / scene.output.fps;
+    let frames_total = (duration / frame_dt + 1e-9).floor() as u64;
+    let mut particles: Vec<FluidParticle> = Vec::with_capacity(sim.fluid.len());
+    let mut frame = 0u64;
+    let mut emit = |sim: &Simulation, frame: u64, particles: &mut Vec<FluidParticle>| -> Result<(), String> {
+        sim.write_particles(particles);
+        if let Some(e) = exporter.as_mut() {
+            e.write_frame(frame, sim.t, sim.step, particles)?;
+        }
+        if let Some(p) = config.publisher.as_ref() {
+            let header = FrameHeader {
+                frame,
+                step: sim.step,
+                t: sim.t,
+                count: particles.len() as u64,
+                rest_density: sim.params.rho0,
+                spacing: sim.params.spacing,
+            };
+            p.publish(header, particles)?;
+        }
+        Ok(())
+    };
+    emit(&sim, 0, &mut particles)?;
+    let mut progress = progress::Progress::new(config.progress, scene, duration);
+    let start = Instant::now();
+    let mut ending = Ending::Finished;
+    while frame < frames_total {
+        if config.stop.load(Ordering::Relaxed) {
+            ending = Ending::Stopped;
+            break;
+        }
+        let next = ((frame + 1) as f64 * frame_dt).min(duration);
+        let report = sim.step(next - sim.t).map_err(|b| b.to_string())?;
+        if sim.t >= next - 1e-9 * frame_dt {
+            sim.t = next; // land exactly on the frame time despite rounding
+            frame += 1;
+            emit(&sim, frame, &mut particles)?;
+        }
+        progress.update(&sim, &report, start.elapsed());
+    }
+    progress.finish();
+    let summary = Summary::new(&sim, start.elapsed(), setup_time, exporter.as_ref().map(|e| (e.dir().to_path_buf(), e.frames_written())));
+    Ok((summary, ending))
+}

@@ -1,0 +1,474 @@
+//! The WCSPH step, read top to bottom as the thesis's Algorithm 3.1:
+//!
+//! 1. neighbourhood: sort the particles into the grid, build neighbour lists
+//!    (Algorithm 3.1 line 5, done first so every step starts from fresh lists);
+//! 2. density rho_i by summation (eq. 5) and pressure p_i by the state equation (eq. 6);
+//! 3. pressure acceleration (eq. 7) against fluid and boundaries (Akinci 2012), plus gravity;
+//! 4. the non-pressure effects the scene switches on (viscosity, eqs. 8-9, ...);
+//! 5. the time step from the acoustic, viscous and force limits;
+//! 6. symplectic Euler: v += a dt, then x += v dt with the new velocity
+//!    (the thesis's line 9 uses the old velocity, which is unstable);
+//! 7. boundary conditions: the domain box as a last-resort wall.
+
+use std::time::{Duration, Instant};
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+use common::messages::FluidParticle;
+use common::scene::Scene;
+
+use crate::boundary::BoundarySet;
+use crate::effects::{Effect, StepView, effects_for};
+use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
+use crate::grid::{Grid, permute};
+use crate::kernel::Kernel;
+use crate::neighbours::{BLOCK, NeighbourLists};
+use crate::stats::RunStats;
+use crate::timestep::{DtInputs, DtLimit, choose_dt};
+
+/// Constants of the step, derived once from the scene.
+#[derive(Debug, Clone)]
+pub struct Params {
+    /// Rest density rho0, kg/m^3.
+    pub rho0: f32,
+    pub gravity: Vec3,
+    /// Speed of sound c0, m/s.
+    pub c0: f32,
+    /// Stiffness k1 = rho0 c0^2 / k2 of eq. (6), Pa.
+    pub k1: f32,
+    /// Exponent k2 of eq. (6).
+    pub gamma: f32,
+    pub clamp_negative_pressure: bool,
+    /// Particle spacing, m.
+    pub spacing: f32,
+    pub cfl: f32,
+    pub fixed_dt: Option<f32>,
+    pub domain_min: Vec3,
+    pub domain_max: Vec3,
+}
+
+impl Params {
+    pub fn from_scene(scene: &Scene) -> Self {
+        let rho0 = scene.physics.rest_density as f32;
+        let c0 = scene.speed_of_sound() as f32;
+        let gamma = scene.physics.gamma as f32;
+        Self {
+            rho0,
+            gravity: DVec3::from(scene.physics.gravity).as_vec3(),
+            c0,
+            k1: rho0 * c0 * c0 / gamma,
+            gamma,
+            clamp_negative_pressure: scene.physics.clamp_negative_pressure,
+            spacing: scene.spacing as f32,
+            cfl: scene.physics.cfl as f32,
+            fixed_dt: scene.physics.dt.map(|d| d as f32),
+            domain_min: DVec3::from(scene.domain.min).as_vec3(),
+            domain_max: DVec3::from(scene.domain.max).as_vec3(),
+        }
+    }
+
+    /// Tait-type state equation, eq. (6): p = k1 ((rho / rho0)^k2 - 1).
+    #[inline(always)]
+    pub fn pressure(&self, rho: f32) -> f32 {
+        let ratio = rho / self.rho0;
+        let pow = if self.gamma == 7.0 {
+            let r2 = ratio * ratio;
+            r2 * r2 * r2 * ratio
+        } else {
+            ratio.powf(self.gamma)
+        };
+        let p = self.k1 * (pow - 1.0);
+        if self.clamp_negative_pressure { p.max(0.0) } else { p }
+    }
+}
+
+/// Wall time spent in each phase of the step.
+#[derive(Debug, Clone, Default)]
+pub struct PhaseTimes {
+    pub neighbours: Duration,
+    pub density: Duration,
+    pub forces: Duration,
+    /// One entry per effect, in the order they run.
+    pub effects: Vec<(&'static str, Duration, u64)>,
+    pub integrate: Duration,
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy)]
+pub struct StepReport {
+    pub dt: f32,
+    pub limit: DtLimit,
+    pub v_max: f32,
+    pub a_max: f32,
+    /// Mean and max compression (rho - rho0) / rho0 over the fluid, clamped at 0.
+    pub density_error_mean: f32,
+    pub density_error_max: f32,
+    /// Particles stopped by the domain box this step (0 unless something leaks).
+    pub clamped: usize,
+}
+
+/// A numerical blow-up: a non-finite or runaway state.
+#[derive(Debug, Clone)]
+pub struct BlowUp {
+    pub step: u64,
+    pub t: f64,
+    pub particle: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for BlowUp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "blow-up at step {} (t = {:.6} s), particle {}: {}", self.step, self.t, self.particle, self.message)
+    }
+}
+
+/// The whole fluid simulation: state in sets, logic in `step`.
+pub struct Simulation {
+    pub params: Params,
+    pub kernel: Kernel,
+    pub fluid: FluidSet,
+    pub boundary: BoundarySet,
+    pub neighbours: NeighbourLists,
+    pub effects: Vec<Box<dyn Effect>>,
+    grid: Grid,
+    cell: Vec<u32>,
+    perm: Vec<u32>,
+    scratch: Vec<Vec3>,
+    /// Per block, per boundary object: force of the fluid on that object.
+    reaction_scratch: Vec<DVec3>,
+    /// Force the fluid exerts on each boundary object in the last step, N
+    /// (the reaction of Akinci 2012's boundary pressure force).
+    pub boundary_force: Vec<DVec3>,
+    /// Simulated time, s.
+    pub t: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Fluid particles removed at start because they began in or against a boundary.
+    pub removed_at_start: usize,
+    pub times: PhaseTimes,
+    pub stats: RunStats,
+}
+
+impl Simulation {
+    /// Builds the boundaries and the fluid of a validated scene.
+    pub fn new(scene: &Scene) -> Result<Self, String> {
+        let params = Params::from_scene(scene);
+        let kernel = Kernel::new(scene.physics.kernel, scene.support_radius() as f32);
+        let grid = Grid::new(params.domain_min, params.domain_max, kernel.support_radius);
+        let boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
+        let (x, v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
+        if x.is_empty() {
+            return Err("no fluid particle is left: every fluid block lies inside or against a boundary".into());
+        }
+        let n = x.len();
+        let fluid = FluidSet {
+            x,
+            v,
+            a: vec![Vec3::ZERO; n],
+            rho: vec![params.rho0; n],
+            p: vec![0.0; n],
+            mass: lattice_mass(params.rho0, params.spacing, &kernel),
+        };
+        let effects = effects_for(scene);
+        let times = PhaseTimes { effects: effects.iter().map(|e| (e.name(), Duration::ZERO, 0)).collect(), ..Default::default() };
+        let objects = boundary.objects.len();
+        let mut sim = Self {
+            params,
+            kernel,
+            fluid,
+            boundary,
+            neighbours: NeighbourLists::default(),
+            effects,
+            grid,
+            cell: vec![0; n],
+            perm: vec![0; n],
+            scratch: vec![Vec3::ZERO; n],
+            reaction_scratch: vec![DVec3::ZERO; n.div_ceil(BLOCK) * objects],
+            boundary_force: vec![DVec3::ZERO; objects],
+            t: 0.0,
+            step: 0,
+            removed_at_start,
+            times,
+            stats: RunStats::default(),
+        };
+        // Densities and pressures of the initial state, for the first frame.
+        sim.update_neighbourhood();
+        sim.compute_density_pressure();
+        Ok(sim)
+    }
+
+    /// One step of at most `max_dt` seconds.
+    pub fn step(&mut self, max_dt: f64) -> Result<StepReport, BlowUp> {
+        let t0 = Instant::now();
+        self.update_neighbourhood();
+        let t1 = Instant::now();
+        let (density_error_mean, density_error_max) = self.compute_density_pressure();
+        let t2 = Instant::now();
+        self.compute_pressure_accelerations();
+        let t3 = Instant::now();
+        self.apply_effects();
+        let t4 = Instant::now();
+        let (v_max, a_max, worst) = self.extremes();
+        if !(v_max.is_finite() && a_max.is_finite()) {
+            return Err(self.blow_up(worst, "non-finite velocity or acceleration"));
+        }
+        let (mut dt, mut limit) = choose_dt(&DtInputs {
+            h: self.params.spacing,
+            cfl: self.params.cfl,
+            c0: self.params.c0,
+            v_max,
+            a_max,
+            effect_limit: self.effects.iter().filter_map(|e| e.dt_limit(self.params.spacing)).reduce(f32::min),
+            fixed: self.params.fixed_dt,
+        });
+        if (dt as f64) >= max_dt {
+            dt = max_dt as f32;
+            limit = DtLimit::Frame;
+        }
+        let clamped = self.integrate(dt);
+        let t5 = Instant::now();
+        self.t += dt as f64;
+        self.step += 1;
+        self.times.neighbours += t1 - t0;
+        self.times.density += t2 - t1;
+        self.times.forces += t3 - t2;
+        self.times.integrate += t5 - t4;
+        let report = StepReport { dt, limit, v_max, a_max, density_error_mean, density_error_max, clamped };
+        self.stats.record(&report);
+        Ok(report)
+    }
+
+    /// Step 1: counting sort into the grid, reorder the particle arrays along the
+    /// Morton curve, rebuild the neighbour lists.
+    fn update_neighbourhood(&mut self) {
+        self.grid.sort(&self.fluid.x, &mut self.cell, &mut self.perm);
+        permute(&mut self.fluid.x, &mut self.scratch, &self.perm);
+        permute(&mut self.fluid.v, &mut self.scratch, &self.perm);
+        self.neighbours.build(&self.fluid.x, &self.grid, &self.boundary.x, &self.boundary.grid, self.kernel.support_radius);
+    }
+
+    /// Step 2: rho_i = sum_j m_j W_ij + sum_b psi_b W_ib (eq. 5 with Akinci 2012, eq. 4),
+    /// then p_i from eq. (6). Returns the mean and max compression.
+    fn compute_density_pressure(&mut self) -> (f32, f32) {
+        let f = &mut self.fluid;
+        let (x, m) = (&f.x, f.mass);
+        let (xb, psi) = (&self.boundary.x, &self.boundary.psi);
+        let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
+        let w0 = kernel.w(0.0);
+        let (sum, max) = f
+            .rho
+            .par_chunks_mut(BLOCK)
+            .zip(f.p.par_chunks_mut(BLOCK))
+            .enumerate()
+            .map(|(blk, (rho_blk, p_blk))| {
+                let base = blk * BLOCK;
+                let (mut sum, mut max) = (0.0f64, 0.0f32);
+                for (k, (rho_i, p_i)) in rho_blk.iter_mut().zip(p_blk.iter_mut()).enumerate() {
+                    let i = base + k;
+                    let xi = x[i];
+                    let mut rho = m * w0;
+                    for &j in nb.fluid(i) {
+                        rho += m * kernel.w((xi - x[j as usize]).length());
+                    }
+                    for &b in nb.boundary(i) {
+                        rho += psi[b as usize] * kernel.w((xi - xb[b as usize]).length());
+                    }
+                    *rho_i = rho;
+                    *p_i = params.pressure(rho);
+                    let err = ((rho - params.rho0) / params.rho0).max(0.0);
+                    sum += err as f64;
+                    max = max.max(err);
+                }
+                (sum, max)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        ((sum / f.x.len().max(1) as f64) as f32, max)
+    }
+
+    /// Step 3: a_i = g - sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij        (eq. 7)
+    ///              - sum_b psi_b (p_i / rho_i^2 + p_i / rho0^2) grad W_ib    (Akinci 2012, eq. 10,
+    /// with the pressure mirrored onto the boundary sample), and the reaction of each
+    /// boundary term summed per boundary object.
+    fn compute_pressure_accelerations(&mut self) {
+        let f = &mut self.fluid;
+        let (x, rho, p, m) = (&f.x, &f.rho, &f.p, f.mass);
+        let b = &self.boundary;
+        let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
+        let objects = b.objects.len().max(1);
+        let inv_rho0_2 = 1.0 / (params.rho0 * params.rho0);
+        self.reaction_scratch.resize(f.x.len().div_ceil(BLOCK) * objects, DVec3::ZERO);
+        f.a.par_chunks_mut(BLOCK)
+            .zip(self.reaction_scratch.par_chunks_mut(objects))
+            .enumerate()
+            .for_each(|(blk, (a_blk, reaction))| {
+                reaction.fill(DVec3::ZERO);
+                let base = blk * BLOCK;
+                for (k, ai) in a_blk.iter_mut().enumerate() {
+                    let i = base + k;
+                    let xi = x[i];
+                    let dpi = p[i] / (rho[i] * rho[i]);
+                    let mut acc = Vec3::ZERO;
+                    for &j in nb.fluid(i) {
+                        let j = j as usize;
+                        let x_ij = xi - x[j];
+                        let dpj = p[j] / (rho[j] * rho[j]);
+                        acc -= kernel.grad_w(x_ij, x_ij.length()) * (m * (dpi + dpj));
+                    }
+                    if p[i] != 0.0 {
+                        let dpb = dpi + p[i] * inv_rho0_2;
+                        for &kb in nb.boundary(i) {
+                            let kb = kb as usize;
+                            let x_ib = xi - b.x[kb];
+                            let a_ib = kernel.grad_w(x_ib, x_ib.length()) * (b.psi[kb] * dpb);
+                            acc -= a_ib;
+                            reaction[b.object[kb] as usize] += (a_ib * m).as_dvec3();
+                        }
+                    }
+                    *ai = acc + params.gravity;
+                }
+            });
+        self.boundary_force.fill(DVec3::ZERO);
+        for chunk in self.reaction_scratch.chunks(objects) {
+            for (total, r) in self.boundary_force.iter_mut().zip(chunk) {
+                *total += *r;
+            }
+        }
+    }
+
+    /// Step 4: each effect the scene switched on adds its acceleration.
+    fn apply_effects(&mut self) {
+        let mut a = std::mem::take(&mut self.fluid.a);
+        let view = StepView {
+            fluid: &self.fluid,
+            boundary: &self.boundary,
+            neighbours: &self.neighbours,
+            kernel: &self.kernel,
+            rest_density: self.params.rho0,
+        };
+        for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
+            let start = Instant::now();
+            effect.apply(&view, &mut a);
+            *time += start.elapsed();
+            *runs += 1;
+        }
+        self.fluid.a = a;
+    }
+
+    /// Largest speed, largest acceleration, and the particle with the largest acceleration.
+    fn extremes(&self) -> (f32, f32, usize) {
+        let f = &self.fluid;
+        let (v2, a2, worst) = f
+            .v
+            .par_iter()
+            .zip(f.a.par_iter())
+            .enumerate()
+            .with_min_len(BLOCK)
+            .map(|(i, (v, a))| (v.length_squared(), a.length_squared(), i))
+            .reduce(
+                || (0.0, 0.0, 0),
+                |x, y| {
+                    let v2 = if x.0.is_nan() || y.0.is_nan() { f32::NAN } else { x.0.max(y.0) };
+                    let (a2, worst) = if y.1.is_nan() || (!x.1.is_nan() && y.1 > x.1) { (y.1, y.2) } else { (x.1, x.2) };
+                    (v2, a2, worst)
+                },
+            );
+        (v2.sqrt(), a2.sqrt(), worst)
+    }
+
+    /// Steps 6 and 7: symplectic Euler, then the boundary conditions: a particle
+    /// that came closer than half a spacing to a boundary sample's surface (within
+    /// the sample's patch) is put back on it with its normal velocity removed, and the
+    /// domain box stops anything that still escapes. Returns how many the box stopped.
+    fn integrate(&mut self, dt: f32) -> usize {
+        let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+        let dx = self.params.spacing;
+        let d_min = 0.5 * dx;
+        let b = &self.boundary;
+        let nb = &self.neighbours;
+        let f = &mut self.fluid;
+        f.x.par_chunks_mut(BLOCK)
+            .zip(f.v.par_chunks_mut(BLOCK))
+            .zip(f.a.par_chunks(BLOCK))
+            .enumerate()
+            .map(|(blk, ((x_blk, v_blk), a_blk))| {
+                let mut clamped = 0;
+                for (k, ((x, v), a)) in x_blk.iter_mut().zip(v_blk.iter_mut()).zip(a_blk).enumerate() {
+                    let x_old = *x;
+                    *v += *a * dt;
+                    *x += *v * dt;
+                    for &kb in nb.boundary(blk * BLOCK + k) {
+                        let kb = kb as usize;
+                        let mut n = b.n[kb];
+                        if b.objects[b.object[kb] as usize].two_sided && (x_old - b.x[kb]).dot(n) < 0.0 {
+                            n = -n;
+                        }
+                        let x_ib = *x - b.x[kb];
+                        let d = x_ib.dot(n);
+                        if d < d_min && d > -dx && x_ib.length_squared() - d * d < dx * dx {
+                            *x += n * (d_min - d);
+                            let vn = v.dot(n);
+                            if vn < 0.0 {
+                                *v -= n * vn;
+                            }
+                        }
+                    }
+                    for axis in 0..3 {
+                        if x[axis] < lo[axis] {
+                            x[axis] = lo[axis];
+                            v[axis] = v[axis].max(0.0);
+                            clamped += 1;
+                        } else if x[axis] > hi[axis] {
+                            x[axis] = hi[axis];
+                            v[axis] = v[axis].min(0.0);
+                            clamped += 1;
+                        }
+                    }
+                }
+                clamped
+            })
+            .sum()
+    }
+
+    fn blow_up(&self, particle: usize, what: &str) -> BlowUp {
+        let f = &self.fluid;
+        let neighbours: Vec<usize> = self.neighbours.fluid(particle).iter().take(8).map(|&j| j as usize).collect();
+        BlowUp {
+            step: self.step,
+            t: self.t,
+            particle,
+            message: format!(
+                "{what}: x = {:?}, v = {:?}, a = {:?}, rho = {}, p = {}, {} fluid neighbours (first: {neighbours:?})",
+                f.x[particle],
+                f.v[particle],
+                f.a[particle],
+                f.rho[particle],
+                f.p[particle],
+                self.neighbours.fluid(particle).len()
+            ),
+        }
+    }
+
+    /// The particles in the wire and PLY layout.
+    pub fn write_particles(&self, out: &mut Vec<FluidParticle>) {
+        let f = &self.fluid;
+        out.clear();
+        out.extend((0..f.len()).map(|i| FluidParticle { x: f.x[i].to_array(), v: f.v[i].to_array(), rho: f.rho[i], p: f.p[i] }));
+    }
+
+    /// Kinetic energy of the fluid, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        let m = self.fluid.mass as f64;
+        self.fluid.v.par_iter().map(|v| 0.5 * m * v.length_squared() as f64).sum()
+    }
+
+    /// Bytes of heap the solver's arrays hold (fluid, boundary, grid, lists, scratch).
+    pub fn heap_bytes(&self) -> usize {
+        self.fluid.heap_bytes()
+            + self.neighbours.heap_bytes()
+            + 4 * (self.cell.capacity() + self.perm.capacity())
+            + 12 * self.scratch.capacity()
+            + 18 * self.boundary.x.capacity()
+            + 8 * self.grid.cell_count() * 3
+    }
+}

@@ -1,0 +1,56 @@
+//! Run statistics for the end-of-run summary.
+
+use crate::simulation::StepReport;
+use crate::timestep::DtLimit;
+
+#[derive(Debug, Clone, Default)]
+pub struct RunStats {
+    /// dt of every step, s (kept for the median).
+    pub dts: Vec<f32>,
+    /// Steps set by each [`DtLimit`], by its index.
+    pub limits: [u64; 5],
+    /// Sum over steps of the mean compression, and the max compression seen.
+    pub density_error_mean_sum: f64,
+    pub density_error_max: f32,
+    /// Particle-steps on which the domain box stopped a particle.
+    pub clamped: u64,
+}
+
+impl RunStats {
+    pub fn record(&mut self, r: &StepReport) {
+        self.dts.push(r.dt);
+        self.limits[r.limit.index()] += 1;
+        self.density_error_mean_sum += r.density_error_mean as f64;
+        self.density_error_max = self.density_error_max.max(r.density_error_max);
+        self.clamped += r.clamped as u64;
+    }
+
+    pub fn steps(&self) -> usize {
+        self.dts.len()
+    }
+
+    /// (min, median, max) of dt.
+    pub fn dt_summary(&self) -> (f32, f32, f32) {
+        if self.dts.is_empty() {
+            return (0.0, 0.0, 0.0);
+        }
+        let mut sorted = self.dts.clone();
+        sorted.sort_by(f32::total_cmp);
+        (sorted[0], sorted[sorted.len() / 2], sorted[sorted.len() - 1])
+    }
+
+    pub fn density_error_mean(&self) -> f64 {
+        self.density_error_mean_sum / self.steps().max(1) as f64
+    }
+
+    /// "acoustic 95 %, frame 5 %" — the active limits.
+    pub fn limits_summary(&self) -> String {
+        let total = self.steps().max(1) as f64;
+        DtLimit::ALL
+            .iter()
+            .filter(|l| self.limits[l.index()] > 0)
+            .map(|l| format!("{} {:.1} %", l.name(), 100.0 * self.limits[l.index()] as f64 / total))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}

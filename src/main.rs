@@ -1,0 +1,23 @@
+//! `wcsph`: the launcher. `wcsph run SCENE` validates the scene, starts the
+//! fluid process (and, once they exist, the rigid and renderer processes) and
+//! supervises them. Each role is this same binary started as `wcsph proc ROLE`.
+
+mod cli;
+mod roles;
+mod supervise;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    match cli.command.unwrap_or_default() {
+        cli::Command::Run(args) => supervise::run(args),
+        cli::Command::Check(args) => roles::check(args),
+        cli::Command::Bench(args) => roles::bench(args),
+        cli::Command::Proc(p) => match p {
+            cli::Proc::Solver(args) => roles::solver(args),
+        },
+    }
+}

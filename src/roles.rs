@@ -1,0 +1,126 @@
+//! The commands that run in this process: the fluid role, `check`, `bench`.
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use common::scene::{Override, Scene, load_scene};
+use common::services::{PREFIX_ENV, ServicePrefix};
+use solver::process::{Ending, ProgressMode, RunConfig, publisher::FramePublisher, run_scene};
+
+use crate::cli::{BenchArgs, CheckArgs, SceneArgs, SolverArgs};
+
+/// Exit code of a run stopped by Ctrl-C (128 + SIGINT).
+pub const EXIT_INTERRUPTED: u8 = 130;
+/// Exit code for a bad scene or bad arguments.
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// Loads and validates a scene with its overrides, or prints why not.
+pub fn load(path: &std::path::Path, args: &SceneArgs) -> Result<Scene, ExitCode> {
+    let overrides = args
+        .set
+        .iter()
+        .map(|s| Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_BAD_INPUT)
+        })?;
+    load_scene(path, &overrides).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_BAD_INPUT)
+    })
+}
+
+fn set_threads(args: &SceneArgs) {
+    if let Some(n) = args.threads {
+        // Only fails if a pool exists already, which cannot happen this early.
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(n as usize).build_global();
+    }
+}
+
+/// `wcsph proc solver`: the fluid process.
+pub fn solver(args: SolverArgs) -> ExitCode {
+    let scene = match load(&args.scene, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    set_threads(&args.common);
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
+            eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+        }
+    }
+    let prefix = match args.prefix.clone().or_else(|| std::env::var(PREFIX_ENV).ok()) {
+        Some(p) => match ServicePrefix::from_env_value(&p) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
+        },
+        None => None,
+    };
+    let publisher = match prefix.map(|p| FramePublisher::new(&p, 1 << 16)).transpose() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let config = RunConfig {
+        export: args.export.clone(),
+        publisher,
+        stop: &stop,
+        progress: if args.quiet { ProgressMode::Quiet } else { ProgressMode::Auto },
+    };
+    match run_scene(&scene, config) {
+        Ok((summary, ending)) => {
+            if ending == Ending::Stopped {
+                println!("stopped by Ctrl-C at t = {:.4} s; every frame written so far is complete", summary.simulated);
+            }
+            println!("{summary}");
+            if ending == Ending::Stopped { ExitCode::from(EXIT_INTERRUPTED) } else { ExitCode::SUCCESS }
+        }
+        Err(e) => {
+            eprintln!("error: {}: {e}", args.scene.display());
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `wcsph check SCENE`.
+pub fn check(args: CheckArgs) -> ExitCode {
+    let scene = match load(&args.scene, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let sim = match solver::simulation::Simulation::new(&scene) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {}: {e}", args.scene.display());
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    println!("{}: valid", args.scene.display());
+    println!("fluid particles     {}", sim.fluid.len());
+    println!("boundary particles  {}", sim.boundary.len());
+    println!("speed of sound      {:.3} m/s (c0_factor {} x max speed {:.3} m/s)", sim.params.c0, scene.physics.c0_factor, scene.max_speed());
+    println!("support radius      {} m", sim.kernel.support_radius);
+    let effects: Vec<_> = sim.effects.iter().map(|e| e.name()).collect();
+    println!("effects             {}", if effects.is_empty() { "none".to_string() } else { effects.join(", ") });
+    ExitCode::SUCCESS
+}
+
+/// `wcsph bench`.
+pub fn bench(args: BenchArgs) -> ExitCode {
+    match solver::bench::run(&args.sizes, &args.threads, args.steps) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

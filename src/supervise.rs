@@ -1,0 +1,190 @@
+//! `wcsph run`: validates the scene, starts the processes the scene needs and
+//! supervises them. Ctrl-C stops them cleanly; a process that fails is named
+//! with the last lines of its error output, and the others are stopped.
+
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitCode, Stdio};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use common::services::{PREFIX_ENV, ServicePrefix};
+
+use crate::cli::RunArgs;
+use crate::roles::{EXIT_INTERRUPTED, load};
+
+/// Lines of a failed process's error output to show.
+const TAIL_LINES: usize = 20;
+/// How long a process may take to stop after Ctrl-C before it is killed.
+const STOP_GRACE: Duration = Duration::from_secs(5);
+
+enum Event {
+    Exited(&'static str, std::io::Result<std::process::ExitStatus>),
+    Interrupt,
+}
+
+/// Default scene: `scenes/default.toml` here, else beside the sources.
+fn default_scene() -> PathBuf {
+    let here = PathBuf::from("scenes/default.toml");
+    if here.is_file() {
+        return here;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml")
+}
+
+struct Supervised {
+    name: &'static str,
+    pid: u32,
+    tail: Arc<Mutex<VecDeque<String>>>,
+}
+
+/// Starts `proc ROLE` args as a child whose stderr is forwarded and remembered.
+fn spawn(name: &'static str, args: Vec<String>, prefix: &ServicePrefix, events: &mpsc::Sender<Event>) -> std::io::Result<Supervised> {
+    let exe = std::env::current_exe()?;
+    let mut child: Child = Command::new(exe)
+        .args(&args)
+        .env(PREFIX_ENV, prefix.as_str())
+        .stdin(Stdio::null())
+        .stdout(Stdio::inherit())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    let pid = child.id();
+    let tail = Arc::new(Mutex::new(VecDeque::with_capacity(TAIL_LINES)));
+    let stderr = child.stderr.take().expect("piped stderr");
+    let tail_writer = tail.clone();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            eprintln!("[{name}] {line}");
+            let mut t = tail_writer.lock().expect("tail lock");
+            if t.len() == TAIL_LINES {
+                t.pop_front();
+            }
+            t.push_back(line);
+        }
+    });
+    let events = events.clone();
+    std::thread::spawn(move || {
+        let status = child.wait();
+        let _ = reader.join(); // all of its error output is in the tail
+        let _ = events.send(Event::Exited(name, status));
+    });
+    Ok(Supervised { name, pid, tail })
+}
+
+fn signal(pid: u32, sig: i32) {
+    // SAFETY: kill(2) with a pid we started; at worst it fails with ESRCH.
+    unsafe {
+        libc::kill(pid as libc::pid_t, sig);
+    }
+}
+
+pub fn run(args: RunArgs) -> ExitCode {
+    let scene_path = args.scene.clone().unwrap_or_else(default_scene);
+    if let Err(code) = load(&scene_path, &args.common) {
+        return code;
+    }
+    let prefix = ServicePrefix::unique();
+    let (tx, rx) = mpsc::channel();
+    {
+        let tx = tx.clone();
+        if let Err(e) = ctrlc::set_handler(move || {
+            let _ = tx.send(Event::Interrupt);
+        }) {
+            eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+        }
+    }
+    let mut solver_args = vec!["proc".into(), "solver".into(), "--scene".into(), scene_path.display().to_string()];
+    for s in &args.common.set {
+        solver_args.push("--set".into());
+        solver_args.push(s.clone());
+    }
+    if let Some(n) = args.common.threads {
+        solver_args.extend(["--threads".into(), n.to_string()]);
+    }
+    if let Some(dir) = &args.export {
+        solver_args.extend(["--export".into(), dir.display().to_string()]);
+    }
+    if args.quiet {
+        solver_args.push("--quiet".into());
+    }
+    let mut running = Vec::new();
+    match spawn("solver", solver_args, &prefix, &tx) {
+        Ok(s) => running.push(s),
+        Err(e) => {
+            eprintln!("error: cannot start the fluid process: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+
+    let mut interrupted = false;
+    let mut failure: Option<String> = None;
+    while !running.is_empty() {
+        let event = if interrupted {
+            match rx.recv_timeout(STOP_GRACE) {
+                Ok(e) => e,
+                Err(_) => {
+                    for p in &running {
+                        eprintln!("error: the {} process did not stop within {STOP_GRACE:?}; killing it", p.name);
+                        signal(p.pid, libc::SIGKILL);
+                    }
+                    continue;
+                }
+            }
+        } else {
+            match rx.recv() {
+                Ok(e) => e,
+                Err(_) => break,
+            }
+        };
+        match event {
+            Event::Interrupt => {
+                if !interrupted {
+                    interrupted = true;
+                    for p in &running {
+                        signal(p.pid, libc::SIGINT);
+                    }
+                }
+            }
+            Event::Exited(name, status) => {
+                let Some(pos) = running.iter().position(|p| p.name == name) else { continue };
+                let p = running.remove(pos);
+                let ok = match &status {
+                    Ok(s) => s.success() || (interrupted && s.code() == Some(EXIT_INTERRUPTED as i32)),
+                    Err(_) => false,
+                };
+                if !ok && failure.is_none() {
+                    let how = match status {
+                        Ok(s) => describe(s),
+                        Err(e) => format!("could not be waited for: {e}"),
+                    };
+                    let tail: Vec<String> = p.tail.lock().expect("tail lock").iter().cloned().collect();
+                    let mut msg = format!("the {name} process {how}");
+                    if !tail.is_empty() {
+                        msg.push_str(&format!("; its last error output:\n  {}", tail.join("\n  ")));
+                    }
+                    failure = Some(msg);
+                    for other in &running {
+                        signal(other.pid, libc::SIGINT);
+                    }
+                    interrupted = true;
+                }
+            }
+        }
+    }
+    if let Some(msg) = failure {
+        eprintln!("error: {msg}");
+        return ExitCode::FAILURE;
+    }
+    if interrupted { ExitCode::from(EXIT_INTERRUPTED) } else { ExitCode::SUCCESS }
+}
+
+fn describe(status: std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exited with code {c}"),
+        (None, Some(s)) => format!("was killed by signal {s}"),
+        _ => "ended abnormally".into(),
+    }
+}
