@@ -35,7 +35,9 @@ pub fn load(path: &std::path::Path, args: &SceneArgs) -> Result<Scene, ExitCode>
 fn set_threads(args: &SceneArgs) {
     if let Some(n) = args.threads {
         // Only fails if a pool exists already, which cannot happen this early.
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n as usize).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n as usize)
+            .build_global();
     }
 }
 
@@ -53,7 +55,11 @@ pub fn solver(args: SolverArgs) -> ExitCode {
             eprintln!("warning: cannot install the Ctrl-C handler: {e}");
         }
     }
-    let prefix = match args.prefix.clone().or_else(|| std::env::var(PREFIX_ENV).ok()) {
+    let prefix = match args
+        .prefix
+        .clone()
+        .or_else(|| std::env::var(PREFIX_ENV).ok())
+    {
         Some(p) => match ServicePrefix::from_env_value(&p) {
             Ok(p) => Some(p),
             Err(e) => {
@@ -74,15 +80,26 @@ pub fn solver(args: SolverArgs) -> ExitCode {
         export: args.export.clone(),
         publisher,
         stop: &stop,
-        progress: if args.quiet { ProgressMode::Quiet } else { ProgressMode::Auto },
+        progress: if args.quiet {
+            ProgressMode::Quiet
+        } else {
+            ProgressMode::Auto
+        },
     };
     match run_scene(&scene, config) {
         Ok((summary, ending)) => {
             if ending == Ending::Stopped {
-                println!("stopped by Ctrl-C at t = {:.4} s; every frame written so far is complete", summary.simulated);
+                println!(
+                    "stopped by Ctrl-C at t = {:.4} s; every frame written so far is complete",
+                    summary.simulated
+                );
             }
             println!("{summary}");
-            if ending == Ending::Stopped { ExitCode::from(EXIT_INTERRUPTED) } else { ExitCode::SUCCESS }
+            if ending == Ending::Stopped {
+                ExitCode::from(EXIT_INTERRUPTED)
+            } else {
+                ExitCode::SUCCESS
+            }
         }
         Err(e) => {
             eprintln!("error: {}: {e}", args.scene.display());
@@ -107,10 +124,22 @@ pub fn check(args: CheckArgs) -> ExitCode {
     println!("{}: valid", args.scene.display());
     println!("fluid particles     {}", sim.fluid.len());
     println!("boundary particles  {}", sim.boundary.len());
-    println!("speed of sound      {:.3} m/s (c0_factor {} x max speed {:.3} m/s)", sim.params.c0, scene.physics.c0_factor, scene.max_speed());
+    println!(
+        "speed of sound      {:.3} m/s (c0_factor {} x max speed {:.3} m/s)",
+        sim.params.c0,
+        scene.physics.c0_factor,
+        scene.max_speed()
+    );
     println!("support radius      {} m", sim.kernel.support_radius);
     let effects: Vec<_> = sim.effects.iter().map(|e| e.name()).collect();
-    println!("effects             {}", if effects.is_empty() { "none".to_string() } else { effects.join(", ") });
+    println!(
+        "effects             {}",
+        if effects.is_empty() {
+            "none".to_string()
+        } else {
+            effects.join(", ")
+        }
+    );
     ExitCode::SUCCESS
 }
 

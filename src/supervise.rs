@@ -41,7 +41,12 @@ struct Supervised {
 }
 
 /// Starts `proc ROLE` args as a child whose stderr is forwarded and remembered.
-fn spawn(name: &'static str, args: Vec<String>, prefix: &ServicePrefix, events: &mpsc::Sender<Event>) -> std::io::Result<Supervised> {
+fn spawn(
+    name: &'static str,
+    args: Vec<String>,
+    prefix: &ServicePrefix,
+    events: &mpsc::Sender<Event>,
+) -> std::io::Result<Supervised> {
     let exe = std::env::current_exe()?;
     let mut child: Child = Command::new(exe)
         .args(&args)
@@ -95,7 +100,12 @@ pub fn run(args: RunArgs) -> ExitCode {
             eprintln!("warning: cannot install the Ctrl-C handler: {e}");
         }
     }
-    let mut solver_args = vec!["proc".into(), "solver".into(), "--scene".into(), scene_path.display().to_string()];
+    let mut solver_args = vec![
+        "proc".into(),
+        "solver".into(),
+        "--scene".into(),
+        scene_path.display().to_string(),
+    ];
     for s in &args.common.set {
         solver_args.push("--set".into());
         solver_args.push(s.clone());
@@ -126,7 +136,10 @@ pub fn run(args: RunArgs) -> ExitCode {
                 Ok(e) => e,
                 Err(_) => {
                     for p in &running {
-                        eprintln!("error: the {} process did not stop within {STOP_GRACE:?}; killing it", p.name);
+                        eprintln!(
+                            "error: the {} process did not stop within {STOP_GRACE:?}; killing it",
+                            p.name
+                        );
                         signal(p.pid, libc::SIGKILL);
                     }
                     continue;
@@ -148,10 +161,14 @@ pub fn run(args: RunArgs) -> ExitCode {
                 }
             }
             Event::Exited(name, status) => {
-                let Some(pos) = running.iter().position(|p| p.name == name) else { continue };
+                let Some(pos) = running.iter().position(|p| p.name == name) else {
+                    continue;
+                };
                 let p = running.remove(pos);
                 let ok = match &status {
-                    Ok(s) => s.success() || (interrupted && s.code() == Some(EXIT_INTERRUPTED as i32)),
+                    Ok(s) => {
+                        s.success() || (interrupted && s.code() == Some(EXIT_INTERRUPTED as i32))
+                    }
                     Err(_) => false,
                 };
                 if !ok && failure.is_none() {
@@ -159,10 +176,14 @@ pub fn run(args: RunArgs) -> ExitCode {
                         Ok(s) => describe(s),
                         Err(e) => format!("could not be waited for: {e}"),
                     };
-                    let tail: Vec<String> = p.tail.lock().expect("tail lock").iter().cloned().collect();
+                    let tail: Vec<String> =
+                        p.tail.lock().expect("tail lock").iter().cloned().collect();
                     let mut msg = format!("the {name} process {how}");
                     if !tail.is_empty() {
-                        msg.push_str(&format!("; its last error output:\n  {}", tail.join("\n  ")));
+                        msg.push_str(&format!(
+                            "; its last error output:\n  {}",
+                            tail.join("\n  ")
+                        ));
                     }
                     failure = Some(msg);
                     for other in &running {
@@ -177,7 +198,11 @@ pub fn run(args: RunArgs) -> ExitCode {
         eprintln!("error: {msg}");
         return ExitCode::FAILURE;
     }
-    if interrupted { ExitCode::from(EXIT_INTERRUPTED) } else { ExitCode::SUCCESS }
+    if interrupted {
+        ExitCode::from(EXIT_INTERRUPTED)
+    } else {
+        ExitCode::SUCCESS
+    }
 }
 
 fn describe(status: std::process::ExitStatus) -> String {

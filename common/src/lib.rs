@@ -10,6 +10,8 @@
 //! `docs/protocol.md`.
 
 pub mod messages;
+#[allow(clippy::result_large_err)]
+// SceneError carries the whole location; it is built once per failure.
 pub mod scene;
 pub mod services;
 pub mod units;

@@ -1,5 +1,50 @@
-//! iceoryx2 service names. Every run has its own prefix (`wcsph/<run id>`), so
-//! runs and tests can run side by side without seeing each other.
+//! iceoryx2 service names and settings. Every run has its own prefix
+//! (`wcsph/<run id>`), so runs and tests can run side by side without seeing
+//! each other. Publisher and subscribers open services through the functions
+//! here, so that whoever comes first creates them with the settings all agree on.
+
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+
+use crate::messages::{FluidParticle, FrameHeader};
+
+/// The fluid-frame service as a port factory.
+pub type FluidFrames = PortFactory<ipc::Service, [FluidParticle], FrameHeader>;
+
+/// A node for one process of a run. Signal handling is left to the process;
+/// iceoryx2's own log is limited to errors unless `IOX2_LOG_LEVEL` says otherwise.
+pub fn node() -> Result<Node<ipc::Service>, String> {
+    set_log_level_from_env_or(LogLevel::Error);
+    NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| format!("iceoryx2: cannot create a node: {e:?} (is /dev/shm writable?)"))
+}
+
+/// Opens or creates the run's fluid-frame service: at most one publisher (the
+/// solver), eight subscribers, the latest frame kept for late subscribers, and a
+/// buffer of two frames per subscriber whose oldest is overwritten (a slow
+/// subscriber never blocks the solver).
+pub fn open_fluid_frames(
+    node: &Node<ipc::Service>,
+    prefix: &ServicePrefix,
+) -> Result<FluidFrames, String> {
+    let name = prefix.fluid_frames();
+    let service_name: ServiceName = name
+        .as_str()
+        .try_into()
+        .map_err(|e| format!("iceoryx2: bad service name {name}: {e:?}"))?;
+    node.service_builder(&service_name)
+        .publish_subscribe::<[FluidParticle]>()
+        .user_header::<FrameHeader>()
+        .max_publishers(1)
+        .max_subscribers(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(2)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
+}
 
 /// Environment variable through which the launcher hands the run's prefix to
 /// every process it starts (including a user-supplied renderer).
@@ -37,7 +82,9 @@ impl ServicePrefix {
     pub fn from_env_value(value: &str) -> Result<Self, String> {
         match value.strip_prefix("wcsph/") {
             Some(id) => Self::new(id),
-            None => Err(format!("invalid service prefix `{value}`: expected `wcsph/<run id>`")),
+            None => Err(format!(
+                "invalid service prefix `{value}`: expected `wcsph/<run id>`"
+            )),
         }
     }
 

@@ -19,12 +19,30 @@ pub fn dam_break_scene(target: usize) -> Scene {
         name: format!("bench_dam_break_{target}"),
         description: String::new(),
         spacing: dx,
-        domain: Domain { min: [-2.0 * dx; 3], max: [5.0 * a + 2.0 * dx, 3.0 * a + 2.0 * dx, a + 2.0 * dx] },
+        domain: Domain {
+            min: [-2.0 * dx; 3],
+            max: [5.0 * a + 2.0 * dx, 3.0 * a + 2.0 * dx, a + 2.0 * dx],
+        },
         physics: Physics::default(),
-        effects: Effects { viscosity: Some(Viscosity { fluid: 1e-4, boundary: 0.0 }) },
-        fluid: vec![FluidBlock::Box { min: [0.0; 3], max: [a, 2.0 * a, a], velocity: [0.0; 3] }],
-        boundary: vec![Boundary::Tank { min: [0.0; 3], max: [5.0 * a, 3.0 * a, a] }],
-        output: Output { duration: 1.0, fps: 60.0 },
+        effects: Effects {
+            viscosity: Some(Viscosity {
+                fluid: 1e-4,
+                boundary: 0.0,
+            }),
+        },
+        fluid: vec![FluidBlock::Box {
+            min: [0.0; 3],
+            max: [a, 2.0 * a, a],
+            velocity: [0.0; 3],
+        }],
+        boundary: vec![Boundary::Tank {
+            min: [0.0; 3],
+            max: [5.0 * a, 3.0 * a, a],
+        }],
+        output: Output {
+            duration: 1.0,
+            fps: 60.0,
+        },
         base_dir: Default::default(),
     }
 }
@@ -61,8 +79,16 @@ fn reset_peak_rss() -> bool {
 }
 
 /// Runs `warmup` then `steps` steps of the dam break with `target` particles on `threads` threads.
-pub fn measure(target: usize, threads: usize, warmup: u64, steps: u64) -> Result<BenchResult, String> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+pub fn measure(
+    target: usize,
+    threads: usize,
+    warmup: u64,
+    steps: u64,
+) -> Result<BenchResult, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
     pool.install(|| {
         let scene = dam_break_scene(target);
         let can_reset = reset_peak_rss();
@@ -72,7 +98,12 @@ pub fn measure(target: usize, threads: usize, warmup: u64, steps: u64) -> Result
             sim.step(f64::INFINITY).map_err(|b| b.to_string())?;
         }
         sim.times = crate::simulation::PhaseTimes {
-            effects: sim.times.effects.iter().map(|(n, _, _)| (*n, Duration::ZERO, 0)).collect(),
+            effects: sim
+                .times
+                .effects
+                .iter()
+                .map(|(n, _, _)| (*n, Duration::ZERO, 0))
+                .collect(),
             ..Default::default()
         };
         let start = Instant::now();
@@ -97,13 +128,23 @@ pub fn measure(target: usize, threads: usize, warmup: u64, steps: u64) -> Result
             (true, Some(b), Some(p)) => Some((p - b) * 1024.0 / n as f64),
             _ => None,
         };
-        Ok(BenchResult { fluid: n, boundary: sim.boundary.len(), threads, steps, wall, shares, peak_bytes_per_particle })
+        Ok(BenchResult {
+            fluid: n,
+            boundary: sim.boundary.len(),
+            threads,
+            steps,
+            wall,
+            shares,
+            peak_bytes_per_particle,
+        })
     })
 }
 
 /// Runs and prints the whole benchmark.
 pub fn run(sizes: &[usize], threads: &[usize], steps: u64) -> Result<(), String> {
-    println!("dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on), {steps} steps after 20 warm-up steps");
+    println!(
+        "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on), {steps} steps after 20 warm-up steps"
+    );
     println!(
         "{:>8} {:>8} {:>7} {:>12} {:>10}  {:<58} {:>10}",
         "fluid", "boundary", "threads", "M p-steps/s", "ns/p-step", "phase shares", "peak B/p"
@@ -112,7 +153,12 @@ pub fn run(sizes: &[usize], threads: &[usize], steps: u64) -> Result<(), String>
     for &size in sizes {
         for &th in threads {
             let r = measure(size, th, 20, steps)?;
-            let shares = r.shares.iter().map(|(n, s)| format!("{n} {:.0}%", 100.0 * s)).collect::<Vec<_>>().join(" ");
+            let shares = r
+                .shares
+                .iter()
+                .map(|(n, s)| format!("{n} {:.0}%", 100.0 * s))
+                .collect::<Vec<_>>()
+                .join(" ");
             let ns = 1e9 / r.particle_steps_per_second();
             println!(
                 "{:>8} {:>8} {:>7} {:>12.3} {:>10.1}  {:<58} {:>10}",
@@ -122,7 +168,9 @@ pub fn run(sizes: &[usize], threads: &[usize], steps: u64) -> Result<(), String>
                 r.particle_steps_per_second() / 1e6,
                 ns,
                 shares,
-                r.peak_bytes_per_particle.map(|b| format!("{b:.0}")).unwrap_or_else(|| "n/a".into())
+                r.peak_bytes_per_particle
+                    .map(|b| format!("{b:.0}"))
+                    .unwrap_or_else(|| "n/a".into())
             );
             per_step.push((r.fluid, th, ns));
         }

@@ -20,6 +20,8 @@ pub struct FluidSet {
     pub rho: Vec<f32>,
     /// Pressure p_i, Pa (eq. 6).
     pub p: Vec<f32>,
+    /// p_i / rho_i^2, the per-particle factor of eq. (7).
+    pub p_over_rho2: Vec<f32>,
     /// Mass of every particle, kg.
     pub mass: f32,
 }
@@ -35,7 +37,8 @@ impl FluidSet {
 
     /// Heap bytes held by the arrays.
     pub fn heap_bytes(&self) -> usize {
-        12 * (self.x.capacity() + self.v.capacity() + self.a.capacity()) + 4 * (self.rho.capacity() + self.p.capacity())
+        12 * (self.x.capacity() + self.v.capacity() + self.a.capacity())
+            + 4 * (self.rho.capacity() + self.p.capacity() + self.p_over_rho2.capacity())
     }
 }
 
@@ -43,7 +46,11 @@ impl FluidSet {
 /// inside a solid or closer than 0.9 spacings to a boundary sample (a particle
 /// nearer than that would start compressed by the boundary's density share).
 /// Returns the positions, velocities and the number removed.
-pub fn sample_fluid(scene: &Scene, boundary: &BoundarySet, kernel: &Kernel) -> (Vec<Vec3>, Vec<Vec3>, usize) {
+pub fn sample_fluid(
+    scene: &Scene,
+    boundary: &BoundarySet,
+    kernel: &Kernel,
+) -> (Vec<Vec3>, Vec<Vec3>, usize) {
     let dx = scene.spacing;
     let mut x = Vec::new();
     let mut v = Vec::new();
@@ -60,11 +67,14 @@ pub fn sample_fluid(scene: &Scene, boundary: &BoundarySet, kernel: &Kernel) -> (
             for j in 0..n.y {
                 for i in 0..n.x {
                     let p = match block {
-                        FluidBlock::Box { .. } => lo + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * dx,
+                        FluidBlock::Box { .. } => {
+                            lo + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * dx
+                        }
                         FluidBlock::Sphere { center, radius, .. } => {
                             // Lattice through the centre, kept inside the ball.
                             let c = DVec3::from(*center);
-                            let p = c - DVec3::splat(*radius) + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * dx;
+                            let p = c - DVec3::splat(*radius)
+                                + (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * dx;
                             if (p - c).length() > *radius {
                                 continue;
                             }

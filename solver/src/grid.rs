@@ -109,7 +109,10 @@ impl Grid {
         debug_assert!(cell.len() == n && perm.len() == n);
         {
             let this = &*self;
-            cell.par_iter_mut().zip(x.par_iter()).with_min_len(1024).for_each(|(c, &xi)| *c = this.cell_of(xi));
+            cell.par_iter_mut()
+                .zip(x.par_iter())
+                .with_min_len(1024)
+                .for_each(|(c, &xi)| *c = this.cell_of(xi));
         }
         self.cell_start.fill(0);
         for &c in cell.iter() {
@@ -186,7 +189,10 @@ mod tests {
         for z in 0..g.dims[2] {
             for y in 0..g.dims[1] {
                 for x in 1..g.dims[0] {
-                    assert_eq!(g.rank[g.linear([x, y, z])], g.rank[g.linear([x - 1, y, z])] + 1);
+                    assert_eq!(
+                        g.rank[g.linear([x, y, z])],
+                        g.rank[g.linear([x - 1, y, z])] + 1
+                    );
                 }
             }
         }
@@ -198,7 +204,11 @@ mod tests {
         let x: Vec<Vec3> = (0..1000)
             .map(|i| {
                 let f = i as f32;
-                Vec3::new((f * 0.618).fract(), (f * 0.414).fract(), (f * 0.732).fract())
+                Vec3::new(
+                    (f * 0.618).fract(),
+                    (f * 0.414).fract(),
+                    (f * 0.732).fract(),
+                )
             })
             .collect();
         let mut cell = vec![0; x.len()];

@@ -24,7 +24,13 @@ impl Kernel {
             // Wendland 1995, C2 in 3D: 21 / (2 pi h^3) (1 - q)^4 (1 + 4 q).
             KernelKind::WendlandC2 => 21.0 / (2.0 * PI * h * h * h),
         };
-        Self { kind, support_radius: h, h2: h * h, inv_h: 1.0 / h, sigma }
+        Self {
+            kind,
+            support_radius: h,
+            h2: h * h,
+            inv_h: 1.0 / h,
+            sigma,
+        }
     }
 
     pub fn kind(&self) -> KernelKind {
@@ -131,7 +137,12 @@ mod tests {
             let h = 0.1;
             let k = Kernel::new(kind, h);
             let eps = 1e-4 * h;
-            for &(x, y, z) in &[(0.01, 0.02, 0.03), (0.04, -0.03, 0.01), (-0.06, 0.05, 0.02), (0.0, 0.0, 0.09)] {
+            for &(x, y, z) in &[
+                (0.01, 0.02, 0.03),
+                (0.04, -0.03, 0.01),
+                (-0.06, 0.05, 0.02),
+                (0.0, 0.0, 0.09),
+            ] {
                 let p = Vec3::new(x, y, z);
                 let g = k.grad_w(p, p.length());
                 for axis in 0..3 {
@@ -139,7 +150,11 @@ mod tests {
                     e[axis] = eps;
                     let fd = (k.w((p + e).length()) - k.w((p - e).length())) / (2.0 * eps);
                     let scale = k.dw_dr(0.5 * h).abs();
-                    assert!((fd - g[axis]).abs() < 2e-3 * scale, "{kind:?} at {p} axis {axis}: fd {fd} vs {}", g[axis]);
+                    assert!(
+                        (fd - g[axis]).abs() < 2e-3 * scale,
+                        "{kind:?} at {p} axis {axis}: fd {fd} vs {}",
+                        g[axis]
+                    );
                 }
             }
             // Vanishes at and beyond the support radius.

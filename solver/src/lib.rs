@@ -5,15 +5,15 @@
 //! al. 2012. The fluid process ([`process`]) runs a scene, exports frames and
 //! publishes them over iceoryx2.
 
+pub mod bench;
 pub mod boundary;
 pub mod effects;
+pub mod export;
 pub mod fluid;
 pub mod grid;
 pub mod kernel;
 pub mod neighbours;
+pub mod process;
 pub mod simulation;
 pub mod stats;
 pub mod timestep;
-pub mod export;
-pub mod process;
-pub mod bench;

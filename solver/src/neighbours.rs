@@ -32,55 +32,57 @@ pub struct NeighbourLists {
 impl NeighbourLists {
     /// Rebuilds the lists for sorted fluid positions `x` (grid `fluid_grid` sorted on them)
     /// and boundary positions `xb` (grid `boundary_grid` sorted on them).
-    pub fn build(&mut self, x: &[Vec3], fluid_grid: &Grid, xb: &[Vec3], boundary_grid: &Grid, support_radius: f32) {
+    pub fn build(
+        &mut self,
+        x: &[Vec3],
+        fluid_grid: &Grid,
+        xb: &[Vec3],
+        boundary_grid: &Grid,
+        support_radius: f32,
+    ) {
         let h2 = support_radius * support_radius;
         let nblocks = x.len().div_ceil(BLOCK);
         self.blocks.resize_with(nblocks, Block::default);
         self.blocks.truncate(nblocks);
-        self.blocks.par_iter_mut().enumerate().for_each(|(b, block)| {
-            let lo = b * BLOCK;
-            let hi = (lo + BLOCK).min(x.len());
-            block.fluid.clear();
-            block.boundary.clear();
-            block.fluid_start.clear();
-            block.boundary_start.clear();
-            // Sorted particles come in runs of the same cell, which share their ranges.
-            let mut cell = [i32::MIN; 3];
-            let (mut fr, mut br) = ([(0u32, 0u32); 9], [(0u32, 0u32); 9]);
-            let (mut nf, mut nbr) = (0, 0);
-            for i in lo..hi {
-                let xi = x[i];
+        self.blocks
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(b, block)| {
+                let lo = b * BLOCK;
+                let hi = (lo + BLOCK).min(x.len());
+                block.fluid.clear();
+                block.boundary.clear();
+                block.fluid_start.clear();
+                block.boundary_start.clear();
+                // Sorted particles come in runs of the same cell, which share their ranges.
+                let mut cell = [i32::MIN; 3];
+                let (mut fr, mut br) = ([(0u32, 0u32); 9], [(0u32, 0u32); 9]);
+                let (mut nf, mut nbr) = (0, 0);
+                for i in lo..hi {
+                    let xi = x[i];
+                    block.fluid_start.push(block.fluid.len() as u32);
+                    block.boundary_start.push(block.boundary.len() as u32);
+                    let c = fluid_grid.coords(xi);
+                    if c != cell {
+                        cell = c;
+                        nf = fluid_grid.neighbour_ranges(c, &mut fr);
+                        nbr = if xb.is_empty() {
+                            0
+                        } else {
+                            boundary_grid.neighbour_ranges(c, &mut br)
+                        };
+                    }
+                    let me = i as u32;
+                    for &(s, e) in &fr[..nf] {
+                        collect_within(xi, h2, x, s, e, me, &mut block.fluid);
+                    }
+                    for &(s, e) in &br[..nbr] {
+                        collect_within(xi, h2, xb, s, e, u32::MAX, &mut block.boundary);
+                    }
+                }
                 block.fluid_start.push(block.fluid.len() as u32);
                 block.boundary_start.push(block.boundary.len() as u32);
-                let c = fluid_grid.coords(xi);
-                if c != cell {
-                    cell = c;
-                    nf = fluid_grid.neighbour_ranges(c, &mut fr);
-                    nbr = if xb.is_empty() { 0 } else { boundary_grid.neighbour_ranges(c, &mut br) };
-                }
-                for &(s, e) in &fr[..nf] {
-                    for (j, xj) in x[s as usize..e as usize].iter().enumerate() {
-                        if (xi - *xj).length_squared() < h2 {
-                            block.fluid.push(s + j as u32);
-                        }
-                    }
-                }
-                // The particle found itself (distance 0); the lists exclude it.
-                if let Some(pos) = block.fluid[*block.fluid_start.last().unwrap() as usize..].iter().position(|&j| j as usize == i) {
-                    let at = *block.fluid_start.last().unwrap() as usize + pos;
-                    block.fluid.remove(at);
-                }
-                for &(s, e) in &br[..nbr] {
-                    for (k, xk) in xb[s as usize..e as usize].iter().enumerate() {
-                        if (xi - *xk).length_squared() < h2 {
-                            block.boundary.push(s + k as u32);
-                        }
-                    }
-                }
-            }
-            block.fluid_start.push(block.fluid.len() as u32);
-            block.boundary_start.push(block.boundary.len() as u32);
-        });
+            });
     }
 
     /// Fluid neighbours of particle `i`.
@@ -101,14 +103,107 @@ impl NeighbourLists {
 
     /// Total number of fluid-fluid and fluid-boundary pairs (for statistics).
     pub fn pair_counts(&self) -> (usize, usize) {
-        self.blocks.iter().fold((0, 0), |(f, b), bl| (f + bl.fluid.len(), b + bl.boundary.len()))
+        self.blocks.iter().fold((0, 0), |(f, b), bl| {
+            (f + bl.fluid.len(), b + bl.boundary.len())
+        })
     }
 
     /// Bytes held by the lists.
     pub fn heap_bytes(&self) -> usize {
         self.blocks
             .iter()
-            .map(|b| 4 * (b.fluid.capacity() + b.boundary.capacity() + b.fluid_start.capacity() + b.boundary_start.capacity()))
+            .map(|b| {
+                4 * (b.fluid.capacity()
+                    + b.boundary.capacity()
+                    + b.fluid_start.capacity()
+                    + b.boundary_start.capacity())
+            })
             .sum()
+    }
+}
+
+/// Appends to `out` the indices in `s..e` (except `skip`) of the points of `x`
+/// closer than sqrt(h2) to `xi`. Candidates are tested eight at a time into a bit
+/// mask and hits are read off the mask: most candidates are rejected, and this
+/// keeps the rejection free of unpredictable branches.
+#[inline(always)]
+fn collect_within(xi: Vec3, h2: f32, x: &[Vec3], s: u32, e: u32, skip: u32, out: &mut Vec<u32>) {
+    let run = &x[s as usize..e as usize];
+    let mut base = s;
+    for chunk in run.chunks(8) {
+        let mut mask = 0u32;
+        for (t, xj) in chunk.iter().enumerate() {
+            mask |= (((xi - *xj).length_squared() < h2) as u32) << t;
+        }
+        if skip.wrapping_sub(base) < 8 {
+            mask &= !(1 << (skip - base));
+        }
+        while mask != 0 {
+            out.push(base + mask.trailing_zeros());
+            mask &= mask - 1;
+        }
+        base += 8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::permute;
+
+    /// A small deterministic generator (xorshift), so the test needs no crate.
+    fn random_points(n: usize, seed: u64, lo: f32, hi: f32) -> Vec<Vec3> {
+        let mut s = seed;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        (0..n)
+            .map(|_| Vec3::new(next(), next(), next()) * (hi - lo) + Vec3::splat(lo))
+            .collect()
+    }
+
+    #[test]
+    fn grid_search_agrees_with_brute_force() {
+        for (seed, n, h) in [(1u64, 2000usize, 0.08f32), (7, 3000, 0.05), (42, 500, 0.3)] {
+            let (lo, hi) = (Vec3::splat(-0.5), Vec3::splat(0.5));
+            let mut grid = Grid::new(lo, hi, h);
+            let mut x = random_points(n, seed, -0.5, 0.5);
+            // Clustered points too: half of them in a small ball.
+            for p in x.iter_mut().take(n / 2) {
+                *p *= 0.2;
+            }
+            let mut cell = vec![0; n];
+            let mut perm = vec![0; n];
+            grid.sort(&x, &mut cell, &mut perm);
+            let mut scratch = vec![Vec3::ZERO; n];
+            permute(&mut x, &mut scratch, &perm);
+            let mut bgrid = Grid::new(lo, hi, h);
+            let mut xb = random_points(n / 2, seed + 1, -0.5, 0.5);
+            let mut bcell = vec![0; xb.len()];
+            let mut bperm = vec![0; xb.len()];
+            bgrid.sort(&xb, &mut bcell, &mut bperm);
+            let mut bscratch = vec![Vec3::ZERO; xb.len()];
+            permute(&mut xb, &mut bscratch, &bperm);
+
+            let mut lists = NeighbourLists::default();
+            lists.build(&x, &grid, &xb, &bgrid, h);
+            for i in 0..n {
+                let mut got: Vec<u32> = lists.fluid(i).to_vec();
+                got.sort_unstable();
+                let want: Vec<u32> = (0..n as u32)
+                    .filter(|&j| j as usize != i && (x[i] - x[j as usize]).length_squared() < h * h)
+                    .collect();
+                assert_eq!(got, want, "fluid neighbours of {i} (seed {seed})");
+                let mut got_b: Vec<u32> = lists.boundary(i).to_vec();
+                got_b.sort_unstable();
+                let want_b: Vec<u32> = (0..xb.len() as u32)
+                    .filter(|&k| (x[i] - xb[k as usize]).length_squared() < h * h)
+                    .collect();
+                assert_eq!(got_b, want_b, "boundary neighbours of {i} (seed {seed})");
+            }
+        }
     }
 }

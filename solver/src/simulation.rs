@@ -79,7 +79,11 @@ impl Params {
             ratio.powf(self.gamma)
         };
         let p = self.k1 * (pow - 1.0);
-        if self.clamp_negative_pressure { p.max(0.0) } else { p }
+        if self.clamp_negative_pressure {
+            p.max(0.0)
+        } else {
+            p
+        }
     }
 }
 
@@ -119,7 +123,11 @@ pub struct BlowUp {
 
 impl std::fmt::Display for BlowUp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "blow-up at step {} (t = {:.6} s), particle {}: {}", self.step, self.t, self.particle, self.message)
+        write!(
+            f,
+            "blow-up at step {} (t = {:.6} s), particle {}: {}",
+            self.step, self.t, self.particle, self.message
+        )
     }
 }
 
@@ -159,7 +167,10 @@ impl Simulation {
         let boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
         let (x, v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
         if x.is_empty() {
-            return Err("no fluid particle is left: every fluid block lies inside or against a boundary".into());
+            return Err(
+                "no fluid particle is left: every fluid block lies inside or against a boundary"
+                    .into(),
+            );
         }
         let n = x.len();
         let fluid = FluidSet {
@@ -168,10 +179,17 @@ impl Simulation {
             a: vec![Vec3::ZERO; n],
             rho: vec![params.rho0; n],
             p: vec![0.0; n],
+            p_over_rho2: vec![0.0; n],
             mass: lattice_mass(params.rho0, params.spacing, &kernel),
         };
         let effects = effects_for(scene);
-        let times = PhaseTimes { effects: effects.iter().map(|e| (e.name(), Duration::ZERO, 0)).collect(), ..Default::default() };
+        let times = PhaseTimes {
+            effects: effects
+                .iter()
+                .map(|e| (e.name(), Duration::ZERO, 0))
+                .collect(),
+            ..Default::default()
+        };
         let objects = boundary.objects.len();
         let mut sim = Self {
             params,
@@ -219,7 +237,11 @@ impl Simulation {
             c0: self.params.c0,
             v_max,
             a_max,
-            effect_limit: self.effects.iter().filter_map(|e| e.dt_limit(self.params.spacing)).reduce(f32::min),
+            effect_limit: self
+                .effects
+                .iter()
+                .filter_map(|e| e.dt_limit(self.params.spacing))
+                .reduce(f32::min),
             fixed: self.params.fixed_dt,
         });
         if (dt as f64) >= max_dt {
@@ -234,7 +256,15 @@ impl Simulation {
         self.times.density += t2 - t1;
         self.times.forces += t3 - t2;
         self.times.integrate += t5 - t4;
-        let report = StepReport { dt, limit, v_max, a_max, density_error_mean, density_error_max, clamped };
+        let report = StepReport {
+            dt,
+            limit,
+            v_max,
+            a_max,
+            density_error_mean,
+            density_error_max,
+            clamped,
+        };
         self.stats.record(&report);
         Ok(report)
     }
@@ -242,10 +272,17 @@ impl Simulation {
     /// Step 1: counting sort into the grid, reorder the particle arrays along the
     /// Morton curve, rebuild the neighbour lists.
     fn update_neighbourhood(&mut self) {
-        self.grid.sort(&self.fluid.x, &mut self.cell, &mut self.perm);
+        self.grid
+            .sort(&self.fluid.x, &mut self.cell, &mut self.perm);
         permute(&mut self.fluid.x, &mut self.scratch, &self.perm);
         permute(&mut self.fluid.v, &mut self.scratch, &self.perm);
-        self.neighbours.build(&self.fluid.x, &self.grid, &self.boundary.x, &self.boundary.grid, self.kernel.support_radius);
+        self.neighbours.build(
+            &self.fluid.x,
+            &self.grid,
+            &self.boundary.x,
+            &self.boundary.grid,
+            self.kernel.support_radius,
+        );
     }
 
     /// Step 2: rho_i = sum_j m_j W_ij + sum_b psi_b W_ib (eq. 5 with Akinci 2012, eq. 4),
@@ -260,11 +297,17 @@ impl Simulation {
             .rho
             .par_chunks_mut(BLOCK)
             .zip(f.p.par_chunks_mut(BLOCK))
+            .zip(f.p_over_rho2.par_chunks_mut(BLOCK))
             .enumerate()
-            .map(|(blk, (rho_blk, p_blk))| {
+            .map(|(blk, ((rho_blk, p_blk), dp_blk))| {
                 let base = blk * BLOCK;
                 let (mut sum, mut max) = (0.0f64, 0.0f32);
-                for (k, (rho_i, p_i)) in rho_blk.iter_mut().zip(p_blk.iter_mut()).enumerate() {
+                for (k, ((rho_i, p_i), dp_i)) in rho_blk
+                    .iter_mut()
+                    .zip(p_blk.iter_mut())
+                    .zip(dp_blk.iter_mut())
+                    .enumerate()
+                {
                     let i = base + k;
                     let xi = x[i];
                     let mut rho = m * w0;
@@ -276,6 +319,7 @@ impl Simulation {
                     }
                     *rho_i = rho;
                     *p_i = params.pressure(rho);
+                    *dp_i = *p_i / (rho * rho);
                     let err = ((rho - params.rho0) / params.rho0).max(0.0);
                     sum += err as f64;
                     max = max.max(err);
@@ -286,18 +330,24 @@ impl Simulation {
         ((sum / f.x.len().max(1) as f64) as f32, max)
     }
 
-    /// Step 3: a_i = g - sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij        (eq. 7)
-    ///              - sum_b psi_b (p_i / rho_i^2 + p_i / rho0^2) grad W_ib    (Akinci 2012, eq. 10,
-    /// with the pressure mirrored onto the boundary sample), and the reaction of each
-    /// boundary term summed per boundary object.
+    /// Step 3: a_i = g - sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij   (eq. 7)
+    ///              - sum_b psi_b (p_i / rho_i^2) grad W_ib              (Akinci 2012, eq. 10:
+    /// the sample takes the particle's pressure), and the reaction of each boundary
+    /// term summed per boundary object.
+    ///
+    /// The boundary term has a single pressure factor, as Akinci's: it is the
+    /// gradient of the boundary's share psi_b W_ib of the density, so the pair
+    /// conserves energy. Doubling it, as the symmetric form with p_b = p_i would,
+    /// pumps energy into the particles along the walls under gravity until the
+    /// fluid boils (measured: a still tank reached 3 m/s within a second).
     fn compute_pressure_accelerations(&mut self) {
         let f = &mut self.fluid;
-        let (x, rho, p, m) = (&f.x, &f.rho, &f.p, f.mass);
+        let (x, p, dp, m) = (&f.x, &f.p, &f.p_over_rho2, f.mass);
         let b = &self.boundary;
         let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
         let objects = b.objects.len().max(1);
-        let inv_rho0_2 = 1.0 / (params.rho0 * params.rho0);
-        self.reaction_scratch.resize(f.x.len().div_ceil(BLOCK) * objects, DVec3::ZERO);
+        self.reaction_scratch
+            .resize(f.x.len().div_ceil(BLOCK) * objects, DVec3::ZERO);
         f.a.par_chunks_mut(BLOCK)
             .zip(self.reaction_scratch.par_chunks_mut(objects))
             .enumerate()
@@ -307,20 +357,18 @@ impl Simulation {
                 for (k, ai) in a_blk.iter_mut().enumerate() {
                     let i = base + k;
                     let xi = x[i];
-                    let dpi = p[i] / (rho[i] * rho[i]);
+                    let dpi = dp[i];
                     let mut acc = Vec3::ZERO;
                     for &j in nb.fluid(i) {
                         let j = j as usize;
                         let x_ij = xi - x[j];
-                        let dpj = p[j] / (rho[j] * rho[j]);
-                        acc -= kernel.grad_w(x_ij, x_ij.length()) * (m * (dpi + dpj));
+                        acc -= kernel.grad_w(x_ij, x_ij.length()) * (m * (dpi + dp[j]));
                     }
                     if p[i] != 0.0 {
-                        let dpb = dpi + p[i] * inv_rho0_2;
                         for &kb in nb.boundary(i) {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
-                            let a_ib = kernel.grad_w(x_ib, x_ib.length()) * (b.psi[kb] * dpb);
+                            let a_ib = kernel.grad_w(x_ib, x_ib.length()) * (b.psi[kb] * dpi);
                             acc -= a_ib;
                             reaction[b.object[kb] as usize] += (a_ib * m).as_dvec3();
                         }
@@ -358,21 +406,28 @@ impl Simulation {
     /// Largest speed, largest acceleration, and the particle with the largest acceleration.
     fn extremes(&self) -> (f32, f32, usize) {
         let f = &self.fluid;
-        let (v2, a2, worst) = f
-            .v
-            .par_iter()
-            .zip(f.a.par_iter())
-            .enumerate()
-            .with_min_len(BLOCK)
-            .map(|(i, (v, a))| (v.length_squared(), a.length_squared(), i))
-            .reduce(
-                || (0.0, 0.0, 0),
-                |x, y| {
-                    let v2 = if x.0.is_nan() || y.0.is_nan() { f32::NAN } else { x.0.max(y.0) };
-                    let (a2, worst) = if y.1.is_nan() || (!x.1.is_nan() && y.1 > x.1) { (y.1, y.2) } else { (x.1, x.2) };
-                    (v2, a2, worst)
-                },
-            );
+        let (v2, a2, worst) =
+            f.v.par_iter()
+                .zip(f.a.par_iter())
+                .enumerate()
+                .with_min_len(BLOCK)
+                .map(|(i, (v, a))| (v.length_squared(), a.length_squared(), i))
+                .reduce(
+                    || (0.0, 0.0, 0),
+                    |x, y| {
+                        let v2 = if x.0.is_nan() || y.0.is_nan() {
+                            f32::NAN
+                        } else {
+                            x.0.max(y.0)
+                        };
+                        let (a2, worst) = if y.1.is_nan() || (!x.1.is_nan() && y.1 > x.1) {
+                            (y.1, y.2)
+                        } else {
+                            (x.1, x.2)
+                        };
+                        (v2, a2, worst)
+                    },
+                );
         (v2.sqrt(), a2.sqrt(), worst)
     }
 
@@ -393,14 +448,21 @@ impl Simulation {
             .enumerate()
             .map(|(blk, ((x_blk, v_blk), a_blk))| {
                 let mut clamped = 0;
-                for (k, ((x, v), a)) in x_blk.iter_mut().zip(v_blk.iter_mut()).zip(a_blk).enumerate() {
+                for (k, ((x, v), a)) in x_blk
+                    .iter_mut()
+                    .zip(v_blk.iter_mut())
+                    .zip(a_blk)
+                    .enumerate()
+                {
                     let x_old = *x;
                     *v += *a * dt;
                     *x += *v * dt;
                     for &kb in nb.boundary(blk * BLOCK + k) {
                         let kb = kb as usize;
                         let mut n = b.n[kb];
-                        if b.objects[b.object[kb] as usize].two_sided && (x_old - b.x[kb]).dot(n) < 0.0 {
+                        if b.objects[b.object[kb] as usize].two_sided
+                            && (x_old - b.x[kb]).dot(n) < 0.0
+                        {
                             n = -n;
                         }
                         let x_ib = *x - b.x[kb];
@@ -432,7 +494,13 @@ impl Simulation {
 
     fn blow_up(&self, particle: usize, what: &str) -> BlowUp {
         let f = &self.fluid;
-        let neighbours: Vec<usize> = self.neighbours.fluid(particle).iter().take(8).map(|&j| j as usize).collect();
+        let neighbours: Vec<usize> = self
+            .neighbours
+            .fluid(particle)
+            .iter()
+            .take(8)
+            .map(|&j| j as usize)
+            .collect();
         BlowUp {
             step: self.step,
             t: self.t,
@@ -453,13 +521,22 @@ impl Simulation {
     pub fn write_particles(&self, out: &mut Vec<FluidParticle>) {
         let f = &self.fluid;
         out.clear();
-        out.extend((0..f.len()).map(|i| FluidParticle { x: f.x[i].to_array(), v: f.v[i].to_array(), rho: f.rho[i], p: f.p[i] }));
+        out.extend((0..f.len()).map(|i| FluidParticle {
+            x: f.x[i].to_array(),
+            v: f.v[i].to_array(),
+            rho: f.rho[i],
+            p: f.p[i],
+        }));
     }
 
     /// Kinetic energy of the fluid, J.
     pub fn kinetic_energy(&self) -> f64 {
         let m = self.fluid.mass as f64;
-        self.fluid.v.par_iter().map(|v| 0.5 * m * v.length_squared() as f64).sum()
+        self.fluid
+            .v
+            .par_iter()
+            .map(|v| 0.5 * m * v.length_squared() as f64)
+            .sum()
     }
 
     /// Bytes of heap the solver's arrays hold (fluid, boundary, grid, lists, scratch).

@@ -36,7 +36,11 @@ impl RunStats {
         }
         let mut sorted = self.dts.clone();
         sorted.sort_by(f32::total_cmp);
-        (sorted[0], sorted[sorted.len() / 2], sorted[sorted.len() - 1])
+        (
+            sorted[0],
+            sorted[sorted.len() / 2],
+            sorted[sorted.len() - 1],
+        )
     }
 
     pub fn density_error_mean(&self) -> f64 {
@@ -49,7 +53,13 @@ impl RunStats {
         DtLimit::ALL
             .iter()
             .filter(|l| self.limits[l.index()] > 0)
-            .map(|l| format!("{} {:.1} %", l.name(), 100.0 * self.limits[l.index()] as f64 / total))
+            .map(|l| {
+                format!(
+                    "{} {:.1} %",
+                    l.name(),
+                    100.0 * self.limits[l.index()] as f64 / total
+                )
+            })
             .collect::<Vec<_>>()
             .join(", ")
     }

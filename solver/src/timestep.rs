@@ -17,7 +17,13 @@ pub enum DtLimit {
 }
 
 impl DtLimit {
-    pub const ALL: [DtLimit; 5] = [DtLimit::Acoustic, DtLimit::Viscous, DtLimit::Force, DtLimit::Fixed, DtLimit::Frame];
+    pub const ALL: [DtLimit; 5] = [
+        DtLimit::Acoustic,
+        DtLimit::Viscous,
+        DtLimit::Force,
+        DtLimit::Fixed,
+        DtLimit::Frame,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -72,13 +78,33 @@ mod tests {
 
     #[test]
     fn the_smallest_limit_wins() {
-        let base = DtInputs { h: 0.01, cfl: 0.4, c0: 20.0, v_max: 0.0, a_max: 9.81, effect_limit: None, fixed: None };
+        let base = DtInputs {
+            h: 0.01,
+            cfl: 0.4,
+            c0: 20.0,
+            v_max: 0.0,
+            a_max: 9.81,
+            effect_limit: None,
+            fixed: None,
+        };
         assert_eq!(choose_dt(&base), (0.4 * 0.01 / 20.0, DtLimit::Acoustic));
-        let viscous = DtInputs { effect_limit: Some(1e-5), ..base };
+        let viscous = DtInputs {
+            effect_limit: Some(1e-5),
+            ..base
+        };
         assert_eq!(choose_dt(&viscous).1, DtLimit::Viscous);
-        let violent = DtInputs { a_max: 1e6, ..DtInputs { effect_limit: None, ..viscous } };
+        let violent = DtInputs {
+            a_max: 1e6,
+            ..DtInputs {
+                effect_limit: None,
+                ..viscous
+            }
+        };
         assert_eq!(choose_dt(&violent).1, DtLimit::Force);
-        let fixed = DtInputs { fixed: Some(1e-3), ..violent };
+        let fixed = DtInputs {
+            fixed: Some(1e-3),
+            ..violent
+        };
         assert_eq!(choose_dt(&fixed), (1e-3, DtLimit::Fixed));
     }
 }

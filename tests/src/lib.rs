@@ -1,1 +1,72 @@
+//! Helpers for the integration tests: loading the shipped scenes, stepping a
+//! simulation frame by frame, and finding the `wcsph` binary.
 
+use std::path::{Path, PathBuf};
+
+use common::scene::{Override, Scene, load_scene};
+use solver::simulation::Simulation;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Loads `scenes/NAME.toml` with `key=value` overrides.
+pub fn scene(name: &str, overrides: &[&str]) -> Scene {
+    let overrides: Vec<Override> = overrides
+        .iter()
+        .map(|o| Override::parse(o).unwrap())
+        .collect();
+    load_scene(
+        &root().join("scenes").join(format!("{name}.toml")),
+        &overrides,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Steps `sim` to each output frame time of its scene up to `until`, calling
+/// `frame` after each.
+pub fn run_frames(sim: &mut Simulation, fps: f64, until: f64, mut frame: impl FnMut(&Simulation)) {
+    let frame_dt = 1.0 / fps;
+    let mut k = 0u64;
+    while sim.t < until - 1e-12 {
+        let next = ((k + 1) as f64 * frame_dt).min(until);
+        while sim.t < next - 1e-12 {
+            let step = sim.step(next - sim.t).unwrap_or_else(|b| panic!("{b}"));
+            assert!(step.dt > 0.0);
+        }
+        sim.t = next;
+        k += 1;
+        frame(sim);
+    }
+}
+
+/// The `wcsph` binary of the same profile as this test (built by `cargo build`).
+pub fn wcsph_bin() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test> -> target/<profile>/wcsph
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target profile folder");
+    let bin = dir.join("wcsph");
+    assert!(
+        bin.is_file(),
+        "{} is missing: build it first with `cargo build --release` (the README's test command does)",
+        bin.display()
+    );
+    bin
+}
+
+/// A fresh empty folder under the target directory.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe
+        .parent()
+        .unwrap()
+        .join("test-output")
+        .join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}

@@ -23,9 +23,9 @@ pub struct Override {
 impl Override {
     /// Parses `key=value`; the value is read as TOML, or as a string if it is not TOML.
     pub fn parse(raw: &str) -> Result<Self, String> {
-        let (key, value) = raw
-            .split_once('=')
-            .ok_or_else(|| format!("`--set {raw}`: expected key=value, e.g. physics.c0_factor=20"))?;
+        let (key, value) = raw.split_once('=').ok_or_else(|| {
+            format!("`--set {raw}`: expected key=value, e.g. physics.c0_factor=20")
+        })?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(str::is_empty) {
             return Err(format!(
@@ -57,10 +57,7 @@ pub fn load_scene(path: &Path, overrides: &[Override]) -> Result<Scene, SceneErr
         message: format!("cannot read the scene file: {e} (check the path; scenes/ has examples)"),
     })?;
     let mut scene = parse_scene(&text, path, overrides)?;
-    scene.base_dir = path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     Ok(scene)
 }
 
@@ -70,11 +67,25 @@ pub fn parse_scene(text: &str, file: &Path, overrides: &[Override]) -> Result<Sc
     let ctx = Context { text, file };
     let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
         let line = e.span().map(|s| ctx.line_col(s.start));
-        ctx.error(SceneErrorKind::Syntax, line, String::new(), None, None, e.message().to_string() + " (the file is not valid TOML)")
+        ctx.error(
+            SceneErrorKind::Syntax,
+            line,
+            String::new(),
+            None,
+            None,
+            e.message().to_string() + " (the file is not valid TOML)",
+        )
     })?;
     for o in overrides {
         apply_override(&mut table, o).map_err(|message| {
-            ctx.error(SceneErrorKind::BadOverride, None, o.path.join("."), None, Some(o.raw.clone()), message)
+            ctx.error(
+                SceneErrorKind::BadOverride,
+                None,
+                o.path.join("."),
+                None,
+                Some(o.raw.clone()),
+                message,
+            )
         })?;
     }
     let mut scene: Scene = serde_path_to_error::deserialize(toml::Value::Table(table))
@@ -103,7 +114,11 @@ fn apply_override(table: &mut toml::Table, o: &Override) -> Result<(), String> {
                 a.get_mut(index)
                     .ok_or_else(|| format!("index {index} is out of range: the array has {len}"))?
             }
-            _ => return Err(format!("cannot descend into `{segment}`: the key above holds a value, not a table")),
+            _ => {
+                return Err(format!(
+                    "cannot descend into `{segment}`: the key above holds a value, not a table"
+                ));
+            }
         };
     }
     *value = o.value.clone();
@@ -155,25 +170,53 @@ impl Context<'_> {
         from_override: Option<String>,
         message: String,
     ) -> SceneError {
-        SceneError { kind, file: self.file.to_path_buf(), line, key, value, from_override, message }
+        SceneError {
+            kind,
+            file: self.file.to_path_buf(),
+            line,
+            key,
+            value,
+            from_override,
+            message,
+        }
     }
 
     /// An error about the key at `path`: located in the file (line and the value as
     /// written), or attributed to the override that set it.
-    fn located(&self, kind: SceneErrorKind, path: &[Seg], message: String, overrides: &[Override]) -> SceneError {
+    fn located(
+        &self,
+        kind: SceneErrorKind,
+        path: &[Seg],
+        message: String,
+        overrides: &[Override],
+    ) -> SceneError {
         let key = path_string(path);
         if let Some(o) = overrides.iter().find(|o| override_covers(o, path)) {
-            return self.error(kind, None, key, Some(o.value.to_string()), Some(o.raw.clone()), message);
+            return self.error(
+                kind,
+                None,
+                key,
+                Some(o.value.to_string()),
+                Some(o.raw.clone()),
+                message,
+            );
         }
-        let (span, exact) = self.span_of(path);
-        let value = if exact { span.clone().map(|s| self.text[s].trim().to_string()) } else { None };
+        let (span, exact, table) = self.span_of(path);
+        let value = if exact && !table {
+            span.clone().map(|s| self.text[s].trim().to_string())
+        } else {
+            None
+        };
         let line = span.map(|s| self.line_col(s.start));
         self.error(kind, line, key, value, None, message)
     }
 
-    /// Span of the value at `path` (or of the deepest key that exists), and whether it is exact.
-    fn span_of(&self, path: &[Seg]) -> (Option<std::ops::Range<usize>>, bool) {
-        let Ok(doc) = DeTable::parse(self.text) else { return (None, false) };
+    /// Span of the value at `path` (or of the deepest key that exists), whether it
+    /// is exact, and whether the value is a table.
+    fn span_of(&self, path: &[Seg]) -> (Option<std::ops::Range<usize>>, bool, bool) {
+        let Ok(doc) = DeTable::parse(self.text) else {
+            return (None, false, false);
+        };
         let mut span = None;
         let mut current: &DeValue = &DeValue::Table(doc.get_ref().clone());
         for (depth, seg) in path.iter().enumerate() {
@@ -190,10 +233,10 @@ impl Context<'_> {
                     span = Some(v.span());
                     current = v.get_ref();
                 }
-                None => return (span, depth == path.len()),
+                None => return (span, depth == path.len(), false),
             }
         }
-        (span, true)
+        (span, true, matches!(current, DeValue::Table(_)))
     }
 
     fn deserialize_error(
@@ -207,7 +250,8 @@ impl Context<'_> {
             .filter_map(|s| match s {
                 serde_path_to_error::Segment::Map { key } => Some(Seg::Key(key.clone())),
                 serde_path_to_error::Segment::Seq { index } => Some(Seg::Index(*index)),
-                serde_path_to_error::Segment::Enum { .. } | serde_path_to_error::Segment::Unknown => None,
+                serde_path_to_error::Segment::Enum { .. }
+                | serde_path_to_error::Segment::Unknown => None,
             })
             .collect();
         let raw = e.inner().message().to_string();
@@ -217,28 +261,46 @@ impl Context<'_> {
             if path.last() != Some(&Seg::Key(word.clone())) {
                 path.push(Seg::Key(word.clone()));
             }
-            let hint = closest(&word, &allowed.iter().map(String::as_str).collect::<Vec<_>>())
-                .map(|c| format!("did you mean `{c}`? "))
-                .unwrap_or_default();
+            let hint = closest(
+                &word,
+                &allowed.iter().map(String::as_str).collect::<Vec<_>>(),
+            )
+            .map(|c| format!("did you mean `{c}`? "))
+            .unwrap_or_default();
             (
                 SceneErrorKind::UnknownKey,
-                format!("unknown key `{word}`; {hint}allowed here: {}", allowed.join(", ")),
+                format!(
+                    "unknown key `{word}`; {hint}allowed here: {}",
+                    allowed.join(", ")
+                ),
             )
         } else if let Some(rest) = raw.strip_prefix("unknown variant ") {
             let (word, allowed) = backticked(rest);
-            let hint = closest(&word, &allowed.iter().map(String::as_str).collect::<Vec<_>>())
-                .map(|c| format!("did you mean `{c}`? "))
-                .unwrap_or_default();
+            let hint = closest(
+                &word,
+                &allowed.iter().map(String::as_str).collect::<Vec<_>>(),
+            )
+            .map(|c| format!("did you mean `{c}`? "))
+            .unwrap_or_default();
             (
                 SceneErrorKind::InvalidType,
-                format!("unknown choice `{word}`; {hint}allowed: {}", allowed.join(", ")),
+                format!(
+                    "unknown choice `{word}`; {hint}allowed: {}",
+                    allowed.join(", ")
+                ),
             )
         } else if let Some(rest) = raw.strip_prefix("missing field ") {
             let (word, _) = backticked(rest);
             path.push(Seg::Key(word.clone()));
-            (SceneErrorKind::MissingKey, format!("the required key `{word}` is missing"))
+            (
+                SceneErrorKind::MissingKey,
+                format!("the required key `{word}` is missing"),
+            )
         } else {
-            (SceneErrorKind::InvalidType, raw.replace("invalid type: ", "wrong type: "))
+            (
+                SceneErrorKind::InvalidType,
+                raw.replace("invalid type: ", "wrong type: "),
+            )
         };
         let mut err = self.located(kind, &path, message, overrides);
         if kind == SceneErrorKind::MissingKey {
@@ -265,4 +327,3 @@ fn backticked(text: &str) -> (String, Vec<String>) {
     let first = words.next().unwrap_or_default();
     (first, words.collect())
 }
-

@@ -5,9 +5,9 @@
 //! README's scene reference; `scenes/` has examples.
 
 mod error;
+pub mod formula;
 mod load;
 mod validate;
-pub mod formula;
 
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{Override, load_scene, parse_scene};
@@ -152,10 +152,9 @@ impl FluidBlock {
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
         match self {
             FluidBlock::Box { min, max, .. } => (*min, *max),
-            FluidBlock::Sphere { center, radius, .. } => (
-                center.map(|c| c - radius),
-                center.map(|c| c + radius),
-            ),
+            FluidBlock::Sphere { center, radius, .. } => {
+                (center.map(|c| c - radius), center.map(|c| c + radius))
+            }
         }
     }
 
@@ -251,7 +250,13 @@ impl Scene {
             .map(|b| {
                 let (lo, hi) = b.bounds();
                 (0..3)
-                    .map(|a| if down[a] > 0.0 { lo[a] * down[a] } else { hi[a] * down[a] })
+                    .map(|a| {
+                        if down[a] > 0.0 {
+                            lo[a] * down[a]
+                        } else {
+                            hi[a] * down[a]
+                        }
+                    })
                     .sum::<f64>()
             })
             .fold(f64::INFINITY, f64::min);

@@ -32,7 +32,11 @@ struct Checker {
 
 impl Checker {
     fn fail(&mut self, path: Vec<Seg>, message: impl Into<String>) {
-        self.issues.push(Issue { kind: SceneErrorKind::InvalidValue, path, message: message.into() });
+        self.issues.push(Issue {
+            kind: SceneErrorKind::InvalidValue,
+            path,
+            message: message.into(),
+        });
     }
 
     fn finite(&mut self, path: Vec<Seg>, values: &[f64]) -> bool {
@@ -61,13 +65,23 @@ impl Checker {
             return false;
         }
         if (0..3).any(|a| max[a] <= min[a]) {
-            self.fail(path_max, format!("must exceed `min` = {min:?} on every axis"));
+            self.fail(
+                path_max,
+                format!("must exceed `min` = {min:?} on every axis"),
+            );
             return false;
         }
         true
     }
 
-    fn inside_domain(&mut self, path: Vec<Seg>, scene: &Scene, lo: [f64; 3], hi: [f64; 3], what: &str) {
+    fn inside_domain(
+        &mut self,
+        path: Vec<Seg>,
+        scene: &Scene,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        what: &str,
+    ) {
         let d = &scene.domain;
         let tol = 1e-9 * (d.max[0] - d.min[0]).abs().max(1.0);
         if (0..3).any(|a| lo[a] < d.min[a] - tol || hi[a] > d.max[a] + tol) {
@@ -85,42 +99,94 @@ impl Checker {
 pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
     let mut c = Checker { issues: Vec::new() };
     let h = scene.spacing;
-    c.positive(key(&["spacing"]), h, "the particle spacing in metres, e.g. 0.01");
-    let domain_ok = c.ordered_box(key(&["domain", "max"]), &scene.domain.min, &scene.domain.max);
+    c.positive(
+        key(&["spacing"]),
+        h,
+        "the particle spacing in metres, e.g. 0.01",
+    );
+    let domain_ok = c.ordered_box(
+        key(&["domain", "max"]),
+        &scene.domain.min,
+        &scene.domain.max,
+    );
     if !c.issues.is_empty() {
         return c.issues;
     }
 
     let p = &scene.physics;
-    c.positive(key(&["physics", "rest_density"]), p.rest_density, "kg/m^3; water is 1000");
+    c.positive(
+        key(&["physics", "rest_density"]),
+        p.rest_density,
+        "kg/m^3; water is 1000",
+    );
     c.finite(key(&["physics", "gravity"]), &p.gravity);
-    c.positive(key(&["physics", "c0_factor"]), p.c0_factor, "speed of sound over the largest flow speed; 10 keeps density errors near 1 %");
+    c.positive(
+        key(&["physics", "c0_factor"]),
+        p.c0_factor,
+        "speed of sound over the largest flow speed; 10 keeps density errors near 1 %",
+    );
     if let Some(v) = p.max_speed {
-        c.positive(key(&["physics", "max_speed"]), v, "the largest flow speed in m/s");
+        c.positive(
+            key(&["physics", "max_speed"]),
+            v,
+            "the largest flow speed in m/s",
+        );
     }
     if p.gamma.is_finite() && !(1.0..=10.0).contains(&p.gamma) {
-        c.fail(key(&["physics", "gamma"]), "must lie in [1, 10]; 7 is usual for water");
+        c.fail(
+            key(&["physics", "gamma"]),
+            "must lie in [1, 10]; 7 is usual for water",
+        );
     }
     if p.cfl.is_finite() && !(p.cfl > 0.0 && p.cfl <= 1.0) {
-        c.fail(key(&["physics", "cfl"]), "must lie in (0, 1]; 0.4 is the default");
+        c.fail(
+            key(&["physics", "cfl"]),
+            "must lie in (0, 1]; 0.4 is the default",
+        );
     } else {
         c.finite(key(&["physics", "cfl"]), &[p.cfl]);
     }
     if p.support_factor.is_finite() && !(1.5..=4.0).contains(&p.support_factor) {
-        c.fail(key(&["physics", "support_factor"]), "must lie in [1.5, 4]; 2 is the default (support radius = 2 spacings)");
+        c.fail(
+            key(&["physics", "support_factor"]),
+            "must lie in [1.5, 4]; 2 is the default (support radius = 2 spacings)",
+        );
     }
     if let Some(dt) = p.dt {
-        c.positive(key(&["physics", "dt"]), dt, "a fixed time step in seconds; omit it for the adaptive step");
+        c.positive(
+            key(&["physics", "dt"]),
+            dt,
+            "a fixed time step in seconds; omit it for the adaptive step",
+        );
     }
     if let Some(v) = &scene.effects.viscosity {
-        c.non_negative(key(&["effects", "viscosity", "fluid"]), v.fluid, "kinematic viscosity in m^2/s");
-        c.non_negative(key(&["effects", "viscosity", "boundary"]), v.boundary, "kinematic viscosity in m^2/s");
+        c.non_negative(
+            key(&["effects", "viscosity", "fluid"]),
+            v.fluid,
+            "kinematic viscosity in m^2/s",
+        );
+        c.non_negative(
+            key(&["effects", "viscosity", "boundary"]),
+            v.boundary,
+            "kinematic viscosity in m^2/s",
+        );
     }
-    c.positive(key(&["output", "duration"]), scene.output.duration, "simulated seconds");
-    c.positive(key(&["output", "fps"]), scene.output.fps, "output frames per simulated second");
+    c.positive(
+        key(&["output", "duration"]),
+        scene.output.duration,
+        "simulated seconds",
+    );
+    c.positive(
+        key(&["output", "fps"]),
+        scene.output.fps,
+        "output frames per simulated second",
+    );
 
     if scene.fluid.is_empty() {
-        c.fail(key(&["fluid"]), "the scene has no fluid; add a [[fluid]] block with shape = \"box\" or \"sphere\"");
+        c.fail(
+            key(&["fluid"]),
+            "the scene has no fluid; add a [[fluid]] block with shape = \"box\" or \"sphere\"",
+        );
     }
     let mut volume = 0.0;
     for (i, block) in scene.fluid.iter().enumerate() {
@@ -129,7 +195,11 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                 c.finite(item("fluid", i, "velocity"), velocity)
                     && c.ordered_box(item("fluid", i, "max"), min, max)
             }
-            FluidBlock::Sphere { center, radius, velocity } => {
+            FluidBlock::Sphere {
+                center,
+                radius,
+                velocity,
+            } => {
                 c.finite(item("fluid", i, "velocity"), velocity);
                 c.finite(item("fluid", i, "center"), center);
                 c.positive(item("fluid", i, "radius"), *radius, "metres");
@@ -157,14 +227,28 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
         match b {
             Boundary::Tank { min, max } | Boundary::Box { min, max } => {
                 if c.ordered_box(item("boundary", i, "max"), min, max) {
-                    let what = if matches!(b, Boundary::Tank { .. }) { "tank" } else { "box" };
+                    let what = if matches!(b, Boundary::Tank { .. }) {
+                        "tank"
+                    } else {
+                        "box"
+                    };
                     c.inside_domain(item("boundary", i, ""), scene, *min, *max, what);
                     if (0..3).any(|a| max[a] - min[a] < 2.0 * h) {
-                        c.fail(item("boundary", i, "max"), format!("the {what} must be at least two spacings ({}) wide on every axis", 2.0 * h));
+                        c.fail(
+                            item("boundary", i, "max"),
+                            format!(
+                                "the {what} must be at least two spacings ({}) wide on every axis",
+                                2.0 * h
+                            ),
+                        );
                     }
                 }
             }
-            Boundary::Plane { point, normal, size } => {
+            Boundary::Plane {
+                point,
+                normal,
+                size,
+            } => {
                 c.finite(item("boundary", i, "point"), point);
                 if c.finite(item("boundary", i, "normal"), normal)
                     && normal.iter().map(|x| x * x).sum::<f64>() < 1e-24
@@ -172,14 +256,28 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                     c.fail(item("boundary", i, "normal"), "must be a non-zero vector");
                 }
                 if c.finite(item("boundary", i, "size"), size) && size.iter().any(|s| *s <= 0.0) {
-                    c.fail(item("boundary", i, "size"), "both edge lengths must be > 0 (metres)");
+                    c.fail(
+                        item("boundary", i, "size"),
+                        "both edge lengths must be > 0 (metres)",
+                    );
                 }
             }
-            Boundary::Heightfield { min, max, image, height, formula } => {
-                if c.finite(item("boundary", i, "max"), &[min[0], min[1], max[0], max[1]])
-                    && (max[0] <= min[0] || max[1] <= min[1])
+            Boundary::Heightfield {
+                min,
+                max,
+                image,
+                height,
+                formula,
+            } => {
+                if c.finite(
+                    item("boundary", i, "max"),
+                    &[min[0], min[1], max[0], max[1]],
+                ) && (max[0] <= min[0] || max[1] <= min[1])
                 {
-                    c.fail(item("boundary", i, "max"), format!("must exceed `min` = {min:?} in x and z"));
+                    c.fail(
+                        item("boundary", i, "max"),
+                        format!("must exceed `min` = {min:?} in x and z"),
+                    );
                 }
                 match (image, formula) {
                     (Some(_), Some(_)) | (None, None) => c.fail(
@@ -207,12 +305,22 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                     }
                 }
             }
-            Boundary::Mesh { path, scale, translate } => {
+            Boundary::Mesh {
+                path,
+                scale,
+                translate,
+            } => {
                 c.positive(item("boundary", i, "scale"), *scale, "a scale factor");
                 c.finite(item("boundary", i, "translate"), translate);
                 let full = scene.base_dir.join(path);
                 if !full.is_file() {
-                    c.fail(item("boundary", i, "path"), format!("no such file {} (paths are relative to the scene file)", full.display()));
+                    c.fail(
+                        item("boundary", i, "path"),
+                        format!(
+                            "no such file {} (paths are relative to the scene file)",
+                            full.display()
+                        ),
+                    );
                 }
             }
         }

@@ -19,7 +19,12 @@ pub struct Heightfield {
 
 impl Heightfield {
     /// Evaluates `f` on a lattice of at most `spacing` over [min, max].
-    pub fn from_fn(min: [f64; 2], max: [f64; 2], spacing: f64, f: impl Fn(f64, f64) -> Result<f64, String>) -> Result<Self, String> {
+    pub fn from_fn(
+        min: [f64; 2],
+        max: [f64; 2],
+        spacing: f64,
+        f: impl Fn(f64, f64) -> Result<f64, String>,
+    ) -> Result<Self, String> {
         let nx = ((max[0] - min[0]) / spacing).ceil().max(1.0) as usize + 1;
         let nz = ((max[1] - min[1]) / spacing).ceil().max(1.0) as usize + 1;
         let mut heights = Vec::with_capacity(nx * nz);
@@ -30,12 +35,24 @@ impl Heightfield {
                 heights.push(f(x, z)?);
             }
         }
-        Ok(Self { min, max, nx, nz, heights })
+        Ok(Self {
+            min,
+            max,
+            nx,
+            nz,
+            heights,
+        })
     }
 
     /// Reads a grayscale (or RGB, by luminance) PNG: black = `height[0]`, white = `height[1]`.
     /// Image column u maps to x, row v to z.
-    pub fn from_png(path: &Path, min: [f64; 2], max: [f64; 2], height: [f64; 2], spacing: f64) -> Result<Self, String> {
+    pub fn from_png(
+        path: &Path,
+        min: [f64; 2],
+        max: [f64; 2],
+        height: [f64; 2],
+        spacing: f64,
+    ) -> Result<Self, String> {
         let image = read_gray_png(path)?;
         Self::from_fn(min, max, spacing, |x, z| {
             let u = (x - min[0]) / (max[0] - min[0]) * (image.width - 1) as f64;
@@ -46,9 +63,14 @@ impl Heightfield {
 
     /// Height at (x, z), bilinear, clamped to the rectangle.
     pub fn height_at(&self, x: f64, z: f64) -> f64 {
-        let u = ((x - self.min[0]) / (self.max[0] - self.min[0]) * (self.nx - 1) as f64).clamp(0.0, (self.nx - 1) as f64);
-        let v = ((z - self.min[1]) / (self.max[1] - self.min[1]) * (self.nz - 1) as f64).clamp(0.0, (self.nz - 1) as f64);
-        let (i, k) = ((u as usize).min(self.nx.saturating_sub(2)), (v as usize).min(self.nz.saturating_sub(2)));
+        let u = ((x - self.min[0]) / (self.max[0] - self.min[0]) * (self.nx - 1) as f64)
+            .clamp(0.0, (self.nx - 1) as f64);
+        let v = ((z - self.min[1]) / (self.max[1] - self.min[1]) * (self.nz - 1) as f64)
+            .clamp(0.0, (self.nz - 1) as f64);
+        let (i, k) = (
+            (u as usize).min(self.nx.saturating_sub(2)),
+            (v as usize).min(self.nz.saturating_sub(2)),
+        );
         let (fu, fv) = (u - i as f64, v - k as f64);
         let at = |i: usize, k: usize| self.heights[k * self.nx + i];
         let h0 = at(i, k) * (1.0 - fu) + at(i + 1, k) * fu;
@@ -58,15 +80,23 @@ impl Heightfield {
 
     /// Whether `p` lies over the rectangle and below the surface.
     pub fn below(&self, p: DVec3) -> bool {
-        p.x >= self.min[0] && p.x <= self.max[0] && p.z >= self.min[1] && p.z <= self.max[1] && p.y < self.height_at(p.x, p.z)
+        p.x >= self.min[0]
+            && p.x <= self.max[0]
+            && p.z >= self.min[1]
+            && p.z <= self.max[1]
+            && p.y < self.height_at(p.x, p.z)
     }
 
     /// Samples the surface: one sample per lattice node (normal from the height
     /// gradient), plus vertical columns wherever neighbouring nodes differ by more
     /// than `spacing` (normal facing the lower side).
     pub fn sample(&self, out: &mut Vec<Sample>, spacing: f64) {
-        let (cx, cz) = ((self.max[0] - self.min[0]) / (self.nx - 1) as f64, (self.max[1] - self.min[1]) / (self.nz - 1) as f64);
-        let h = |i: usize, k: usize| self.heights[k.min(self.nz - 1) * self.nx + i.min(self.nx - 1)];
+        let (cx, cz) = (
+            (self.max[0] - self.min[0]) / (self.nx - 1) as f64,
+            (self.max[1] - self.min[1]) / (self.nz - 1) as f64,
+        );
+        let h =
+            |i: usize, k: usize| self.heights[k.min(self.nz - 1) * self.nx + i.min(self.nx - 1)];
         let pos = |i: usize, k: usize| {
             DVec3::new(
                 self.min[0] + (self.max[0] - self.min[0]) * i as f64 / (self.nx - 1) as f64,
@@ -77,8 +107,10 @@ impl Heightfield {
         for k in 0..self.nz {
             for i in 0..self.nx {
                 let p = pos(i, k);
-                let dhdx = (h(i + 1, k) - h(i.saturating_sub(1), k)) / (cx * ((i + 1).min(self.nx - 1) - i.saturating_sub(1)) as f64);
-                let dhdz = (h(i, k + 1) - h(i, k.saturating_sub(1))) / (cz * ((k + 1).min(self.nz - 1) - k.saturating_sub(1)) as f64);
+                let dhdx = (h(i + 1, k) - h(i.saturating_sub(1), k))
+                    / (cx * ((i + 1).min(self.nx - 1) - i.saturating_sub(1)) as f64);
+                let dhdz = (h(i, k + 1) - h(i, k.saturating_sub(1)))
+                    / (cz * ((k + 1).min(self.nz - 1) - k.saturating_sub(1)) as f64);
                 // A step's node has a steep difference quotient; clamp its normal to a sane slope.
                 let n = DVec3::new(-dhdx.clamp(-3.0, 3.0), 1.0, -dhdz.clamp(-3.0, 3.0)).normalize();
                 out.push(Sample { x: p, n });
@@ -90,11 +122,22 @@ impl Heightfield {
                     let dy = q.y - p.y;
                     if dy.abs() > spacing {
                         // Fill the step on the higher node's column, down to the lower height.
-                        let (top, low, towards_low) = if dy > 0.0 { (q, p.y, p - q) } else { (p, q.y, q - p) };
+                        let (top, low, towards_low) = if dy > 0.0 {
+                            (q, p.y, p - q)
+                        } else {
+                            (p, q.y, q - p)
+                        };
                         let normal = DVec3::new(towards_low.x, 0.0, towards_low.z).normalize();
                         let n = ((top.y - low) / spacing).ceil() as usize;
                         for s in 1..n {
-                            out.push(Sample { x: DVec3::new(top.x, top.y - (top.y - low) * s as f64 / n as f64, top.z), n: normal });
+                            out.push(Sample {
+                                x: DVec3::new(
+                                    top.x,
+                                    top.y - (top.y - low) * s as f64 / n as f64,
+                                    top.z,
+                                ),
+                                n: normal,
+                            });
                         }
                     }
                 }
@@ -125,18 +168,26 @@ impl GrayImage {
 }
 
 fn read_gray_png(path: &Path) -> Result<GrayImage, String> {
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
     let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
     decoder.set_transformations(png::Transformations::EXPAND);
-    let mut reader = decoder.read_info().map_err(|e| format!("{} is not a readable PNG: {e}", path.display()))?;
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| format!("{} is not a readable PNG: {e}", path.display()))?;
     let size = reader
         .output_buffer_size()
         .ok_or_else(|| format!("{}: the image is too large", path.display()))?;
     let mut buf = vec![0; size];
-    let info = reader.next_frame(&mut buf).map_err(|e| format!("{}: cannot decode the PNG: {e}", path.display()))?;
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| format!("{}: cannot decode the PNG: {e}", path.display()))?;
     let (width, height) = (info.width as usize, info.height as usize);
     if width < 2 || height < 2 {
-        return Err(format!("{}: a heightfield image needs at least 2 x 2 pixels", path.display()));
+        return Err(format!(
+            "{}: a heightfield image needs at least 2 x 2 pixels",
+            path.display()
+        ));
     }
     let channels = info.color_type.samples();
     let wide = info.bit_depth == png::BitDepth::Sixteen;
@@ -156,7 +207,11 @@ fn read_gray_png(path: &Path) -> Result<GrayImage, String> {
         };
         values.push(v);
     }
-    Ok(GrayImage { width, height, values })
+    Ok(GrayImage {
+        width,
+        height,
+        values,
+    })
 }
 
 #[cfg(test)]
@@ -170,7 +225,12 @@ mod tests {
         let mut pts = Vec::new();
         hf.sample(&mut pts, 0.1);
         // On every z row, the step at x = 0.5 has samples all the way up at spacing <= 0.1.
-        let mut ys: Vec<f64> = pts.iter().map(|s| s.x).filter(|p| (p.x - 0.5).abs() < 1e-9 && p.z == 0.0).map(|p| p.y).collect();
+        let mut ys: Vec<f64> = pts
+            .iter()
+            .map(|s| s.x)
+            .filter(|p| (p.x - 0.5).abs() < 1e-9 && p.z == 0.0)
+            .map(|p| p.y)
+            .collect();
         ys.sort_by(f64::total_cmp);
         assert!(ys.len() >= 5, "{ys:?}");
         assert!(ys.windows(2).all(|w| w[1] - w[0] <= 0.1 + 1e-9));

@@ -15,8 +15,13 @@ pub struct TriangleMesh {
 impl TriangleMesh {
     /// Loads every object of an OBJ file, triangulated, scaled then translated.
     pub fn load_obj(path: &Path, scale: f64, translate: DVec3) -> Result<Self, String> {
-        let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-        let (models, _) = tobj::load_obj(path, &options).map_err(|e| format!("cannot read the OBJ file {}: {e}", path.display()))?;
+        let options = tobj::LoadOptions {
+            triangulate: true,
+            single_index: true,
+            ..Default::default()
+        };
+        let (models, _) = tobj::load_obj(path, &options)
+            .map_err(|e| format!("cannot read the OBJ file {}: {e}", path.display()))?;
         let mut triangles = Vec::new();
         for m in &models {
             let p = &m.mesh.positions;
@@ -43,7 +48,11 @@ impl TriangleMesh {
                 max = max.max(*v);
             }
         }
-        Self { triangles, min, max }
+        Self {
+            triangles,
+            min,
+            max,
+        }
     }
 
     /// Samples every triangle on a barycentric lattice no coarser than `spacing`,
@@ -51,12 +60,18 @@ impl TriangleMesh {
     pub fn sample(&self, out: &mut Vec<Sample>, spacing: f64) {
         for [a, b, c] in &self.triangles {
             let normal = (*b - *a).cross(*c - *a).normalize_or_zero();
-            let longest = (*b - *a).length().max((*c - *b).length()).max((*a - *c).length());
+            let longest = (*b - *a)
+                .length()
+                .max((*c - *b).length())
+                .max((*a - *c).length());
             let n = (longest / spacing).ceil().max(1.0) as usize;
             for i in 0..=n {
                 for j in 0..=(n - i) {
                     let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
-                    out.push(Sample { x: *a + (*b - *a) * s + (*c - *a) * t, n: normal });
+                    out.push(Sample {
+                        x: *a + (*b - *a) * s + (*c - *a) * t,
+                        n: normal,
+                    });
                 }
             }
         }
@@ -68,7 +83,7 @@ impl TriangleMesh {
             return false;
         }
         // A direction unlikely to graze edges of axis-aligned meshes.
-        let dir = DVec3::new(0.577_215_66, 0.301_029_99, 0.759_836_1).normalize();
+        let dir = DVec3::new(0.577_2, 0.311_9, 0.759_8).normalize();
         let mut crossings = 0;
         for [a, b, c] in &self.triangles {
             // Moller-Trumbore ray-triangle intersection.
@@ -111,7 +126,12 @@ mod tests {
             [v(0., 0., 0.), v(0., 1., 0.), v(0., 1., 1.), v(0., 0., 1.)],
             [v(1., 0., 0.), v(1., 1., 0.), v(1., 1., 1.), v(1., 0., 1.)],
         ];
-        TriangleMesh::from_triangles(quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect())
+        TriangleMesh::from_triangles(
+            quads
+                .iter()
+                .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+                .collect(),
+        )
     }
 
     #[test]
@@ -133,7 +153,10 @@ mod tests {
         for i in 0..=8 {
             for j in 0..=8 {
                 let p = DVec3::new(i as f64 / 8.0, j as f64 / 8.0, 0.0);
-                let d = pts.iter().map(|q| (*q - p).length()).fold(f64::INFINITY, f64::min);
+                let d = pts
+                    .iter()
+                    .map(|q| (*q - p).length())
+                    .fold(f64::INFINITY, f64::min);
                 assert!(d <= 0.25, "gap of {d} at {p}");
             }
         }

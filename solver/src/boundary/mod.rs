@@ -34,7 +34,10 @@ pub struct BoundaryObject {
 pub enum Solid {
     /// Thin boundaries (tanks, planes) remove only fluid that starts too close to them.
     None,
-    Box { min: DVec3, max: DVec3 },
+    Box {
+        min: DVec3,
+        max: DVec3,
+    },
     Heightfield(Heightfield),
     Mesh(TriangleMesh),
 }
@@ -94,26 +97,70 @@ impl BoundarySet {
                 }
                 Boundary::Box { min, max } => {
                     let out = DVec3::splat(0.5 * spacing);
-                    shapes::sample_box(&mut pts, DVec3::from(*min) - out, DVec3::from(*max) + out, spacing);
-                    ("box", false, Solid::Box { min: DVec3::from(*min), max: DVec3::from(*max) })
+                    shapes::sample_box(
+                        &mut pts,
+                        DVec3::from(*min) - out,
+                        DVec3::from(*max) + out,
+                        spacing,
+                    );
+                    (
+                        "box",
+                        false,
+                        Solid::Box {
+                            min: DVec3::from(*min),
+                            max: DVec3::from(*max),
+                        },
+                    )
                 }
-                Boundary::Plane { point, normal, size } => {
-                    shapes::sample_plane(&mut pts, DVec3::from(*point), DVec3::from(*normal), *size, spacing);
+                Boundary::Plane {
+                    point,
+                    normal,
+                    size,
+                } => {
+                    shapes::sample_plane(
+                        &mut pts,
+                        DVec3::from(*point),
+                        DVec3::from(*normal),
+                        *size,
+                        spacing,
+                    );
                     ("plane", true, Solid::None)
                 }
-                Boundary::Heightfield { min, max, image, height, formula } => {
+                Boundary::Heightfield {
+                    min,
+                    max,
+                    image,
+                    height,
+                    formula,
+                } => {
                     let hf = match (image, formula) {
-                        (Some(img), _) => Heightfield::from_png(&scene.base_dir.join(img), *min, *max, height.unwrap_or([0.0, 1.0]), spacing),
-                        (None, Some(f)) => Heightfield::from_fn(*min, *max, spacing, |x, z| common::scene::formula::eval_height(f, x, z)),
+                        (Some(img), _) => Heightfield::from_png(
+                            &scene.base_dir.join(img),
+                            *min,
+                            *max,
+                            height.unwrap_or([0.0, 1.0]),
+                            spacing,
+                        ),
+                        (None, Some(f)) => Heightfield::from_fn(*min, *max, spacing, |x, z| {
+                            common::scene::formula::eval_height(f, x, z)
+                        }),
                         (None, None) => Err("a heightfield needs `image` or `formula`".to_string()),
                     }
                     .map_err(|e| format!("boundary[{i}] (heightfield): {e}"))?;
                     hf.sample(&mut pts, spacing);
                     ("heightfield", false, Solid::Heightfield(hf))
                 }
-                Boundary::Mesh { path, scale, translate } => {
-                    let m = TriangleMesh::load_obj(&scene.base_dir.join(path), *scale, DVec3::from(*translate))
-                        .map_err(|e| format!("boundary[{i}] (mesh): {e}"))?;
+                Boundary::Mesh {
+                    path,
+                    scale,
+                    translate,
+                } => {
+                    let m = TriangleMesh::load_obj(
+                        &scene.base_dir.join(path),
+                        *scale,
+                        DVec3::from(*translate),
+                    )
+                    .map_err(|e| format!("boundary[{i}] (mesh): {e}"))?;
                     m.sample(&mut pts, spacing);
                     ("mesh", true, Solid::Mesh(m))
                 }
@@ -130,7 +177,11 @@ impl BoundarySet {
                     dropped += 1;
                 }
             }
-            objects.push(BoundaryObject { name: format!("boundary[{i}] ({kind})"), samples: x.len() - before, two_sided });
+            objects.push(BoundaryObject {
+                name: format!("boundary[{i}] ({kind})"),
+                samples: x.len() - before,
+                two_sided,
+            });
             solids.push(solid);
         }
 
@@ -165,7 +216,16 @@ impl BoundarySet {
                 share * rho0 / sum
             })
             .collect();
-        Ok(Self { x, n: normal, psi, object, objects, grid, solids, dropped })
+        Ok(Self {
+            x,
+            n: normal,
+            psi,
+            object,
+            objects,
+            grid,
+            solids,
+            dropped,
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -179,11 +239,12 @@ impl BoundarySet {
     /// Distance from `p` to the nearest sample, if one is within the support radius.
     pub fn nearest_distance(&self, p: Vec3, support_radius: f32) -> Option<f32> {
         let mut best = f32::INFINITY;
-        self.grid.for_each_neighbour_range(self.grid.coords(p), |range| {
-            for k in range {
-                best = best.min((p - self.x[k]).length());
-            }
-        });
+        self.grid
+            .for_each_neighbour_range(self.grid.coords(p), |range| {
+                for k in range {
+                    best = best.min((p - self.x[k]).length());
+                }
+            });
         (best < support_radius).then_some(best)
     }
 

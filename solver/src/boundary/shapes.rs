@@ -18,12 +18,22 @@ pub struct Sample {
 
 /// Samples the parallelogram `origin + s * u + t * w`, s, t in [0, 1], edges included,
 /// with normal `n`.
-pub fn sample_rect(out: &mut Vec<Sample>, origin: DVec3, u: DVec3, w: DVec3, n: DVec3, spacing: f64) {
+pub fn sample_rect(
+    out: &mut Vec<Sample>,
+    origin: DVec3,
+    u: DVec3,
+    w: DVec3,
+    n: DVec3,
+    spacing: f64,
+) {
     let nu = (u.length() / spacing).ceil().max(1.0) as usize;
     let nw = (w.length() / spacing).ceil().max(1.0) as usize;
     for i in 0..=nu {
         for j in 0..=nw {
-            out.push(Sample { x: origin + u * (i as f64 / nu as f64) + w * (j as f64 / nw as f64), n });
+            out.push(Sample {
+                x: origin + u * (i as f64 / nu as f64) + w * (j as f64 / nw as f64),
+                n,
+            });
         }
     }
 }
@@ -49,11 +59,24 @@ pub fn sample_tank(out: &mut Vec<Sample>, min: DVec3, max: DVec3, spacing: f64) 
 pub fn sample_box(out: &mut Vec<Sample>, min: DVec3, max: DVec3, spacing: f64) {
     sample_walls(out, min, max, -1.0, spacing);
     let d = max - min;
-    sample_rect(out, min + DVec3::Y * d.y, DVec3::X * d.x, DVec3::Z * d.z, DVec3::Y, spacing); // lid
+    sample_rect(
+        out,
+        min + DVec3::Y * d.y,
+        DVec3::X * d.x,
+        DVec3::Z * d.z,
+        DVec3::Y,
+        spacing,
+    ); // lid
 }
 
 /// A rectangle through `point` with `normal` and edge lengths `size` (two-sided).
-pub fn sample_plane(out: &mut Vec<Sample>, point: DVec3, normal: DVec3, size: [f64; 2], spacing: f64) {
+pub fn sample_plane(
+    out: &mut Vec<Sample>,
+    point: DVec3,
+    normal: DVec3,
+    size: [f64; 2],
+    spacing: f64,
+) {
     let n = normal.normalize();
     let helper = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
     let u = n.cross(helper).normalize();
@@ -66,7 +89,13 @@ pub fn sample_plane(out: &mut Vec<Sample>, point: DVec3, normal: DVec3, size: [f
 pub fn dedupe(samples: &mut Vec<Sample>, spacing: f64) {
     let q = 1e3 / spacing;
     let mut seen = std::collections::HashSet::with_capacity(samples.len());
-    samples.retain(|s| seen.insert([(s.x.x * q).round() as i64, (s.x.y * q).round() as i64, (s.x.z * q).round() as i64]));
+    samples.retain(|s| {
+        seen.insert([
+            (s.x.x * q).round() as i64,
+            (s.x.y * q).round() as i64,
+            (s.x.z * q).round() as i64,
+        ])
+    });
 }
 
 #[cfg(test)]
@@ -76,7 +105,14 @@ mod tests {
     #[test]
     fn rect_samples_are_no_further_apart_than_the_spacing() {
         let mut pts = Vec::new();
-        sample_rect(&mut pts, DVec3::ZERO, DVec3::X * 1.05, DVec3::Z * 0.3, DVec3::Y, 0.1);
+        sample_rect(
+            &mut pts,
+            DVec3::ZERO,
+            DVec3::X * 1.05,
+            DVec3::Z * 0.3,
+            DVec3::Y,
+            0.1,
+        );
         let pts: Vec<DVec3> = pts.iter().map(|s| s.x).collect();
         // 12 x 4 points with gaps 1.05/11 and 0.1.
         assert_eq!(pts.len(), 12 * 4);

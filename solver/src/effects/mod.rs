@@ -40,7 +40,11 @@ pub fn effects_for(scene: &Scene) -> Vec<Box<dyn Effect>> {
     if let Some(v) = &scene.effects.viscosity
         && (v.fluid > 0.0 || v.boundary > 0.0)
     {
-        effects.push(Box::new(viscosity::Viscosity::new(v.fluid as f32, v.boundary as f32, scene.support_radius() as f32)));
+        effects.push(Box::new(viscosity::Viscosity::new(
+            v.fluid as f32,
+            v.boundary as f32,
+            scene.support_radius() as f32,
+        )));
     }
     effects
 }

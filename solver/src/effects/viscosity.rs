@@ -24,7 +24,11 @@ pub struct Viscosity {
 
 impl Viscosity {
     pub fn new(fluid: f32, boundary: f32, support_radius: f32) -> Self {
-        Self { fluid, boundary, eps_h2: 0.01 * support_radius * support_radius }
+        Self {
+            fluid,
+            boundary,
+            eps_h2: 0.01 * support_radius * support_radius,
+        }
     }
 }
 
@@ -39,36 +43,39 @@ impl Effect for Viscosity {
         let (x, v, rho, m) = (&f.x, &f.v, &f.rho, f.mass);
         let factor_f = self.fluid * 2.0 * (D + 2.0);
         let factor_b = self.boundary * 2.0 * (D + 2.0);
-        a.par_chunks_mut(BLOCK).enumerate().for_each(|(blk, a_blk)| {
-            let base = blk * BLOCK;
-            for (k, ai) in a_blk.iter_mut().enumerate() {
-                let i = base + k;
-                let (xi, vi) = (x[i], v[i]);
-                let mut lap = Vec3::ZERO;
-                if factor_f > 0.0 {
-                    for &j in view.neighbours.fluid(i) {
-                        let j = j as usize;
-                        let x_ij = xi - x[j];
-                        let r2 = x_ij.length_squared();
-                        let grad = view.kernel.grad_w(x_ij, r2.sqrt());
-                        lap += grad * ((m / rho[j]) * (vi - v[j]).dot(x_ij) / (r2 + self.eps_h2));
+        a.par_chunks_mut(BLOCK)
+            .enumerate()
+            .for_each(|(blk, a_blk)| {
+                let base = blk * BLOCK;
+                for (k, ai) in a_blk.iter_mut().enumerate() {
+                    let i = base + k;
+                    let (xi, vi) = (x[i], v[i]);
+                    let mut lap = Vec3::ZERO;
+                    if factor_f > 0.0 {
+                        for &j in view.neighbours.fluid(i) {
+                            let j = j as usize;
+                            let x_ij = xi - x[j];
+                            let r2 = x_ij.length_squared();
+                            let grad = view.kernel.grad_w(x_ij, r2.sqrt());
+                            lap +=
+                                grad * (m * (vi - v[j]).dot(x_ij) / (rho[j] * (r2 + self.eps_h2)));
+                        }
+                        lap *= factor_f;
                     }
-                    lap *= factor_f;
-                }
-                if factor_b > 0.0 {
-                    let mut lap_b = Vec3::ZERO;
-                    for &kb in view.neighbours.boundary(i) {
-                        let kb = kb as usize;
-                        let x_ib = xi - b.x[kb];
-                        let r2 = x_ib.length_squared();
-                        let grad = view.kernel.grad_w(x_ib, r2.sqrt());
-                        lap_b += grad * ((b.psi[kb] / rho[i]) * vi.dot(x_ib) / (r2 + self.eps_h2));
+                    if factor_b > 0.0 {
+                        let mut lap_b = Vec3::ZERO;
+                        for &kb in view.neighbours.boundary(i) {
+                            let kb = kb as usize;
+                            let x_ib = xi - b.x[kb];
+                            let r2 = x_ib.length_squared();
+                            let grad = view.kernel.grad_w(x_ib, r2.sqrt());
+                            lap_b += grad * (b.psi[kb] * vi.dot(x_ib) / (r2 + self.eps_h2));
+                        }
+                        lap += lap_b * (factor_b / rho[i]);
                     }
-                    lap += lap_b * factor_b;
+                    *ai += lap;
                 }
-                *ai += lap;
-            }
-        });
+            });
     }
 
     /// Viscous limit dt <= 0.125 h^2 / eta (h the particle spacing).

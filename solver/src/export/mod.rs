@@ -23,8 +23,13 @@ impl Exporter {
     /// Creates the folder (and its parents). Frames from an earlier run in it are
     /// overwritten as the new run reaches them.
     pub fn new(dir: &Path) -> Result<Self, String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the export folder {}: {e}", dir.display()))?;
-        Ok(Self { dir: dir.to_path_buf(), frames: Vec::new(), buffer: Vec::new() })
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create the export folder {}: {e}", dir.display()))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            frames: Vec::new(),
+            buffer: Vec::new(),
+        })
     }
 
     pub fn dir(&self) -> &Path {
@@ -37,17 +42,29 @@ impl Exporter {
     }
 
     /// Writes one frame and updates the index.
-    pub fn write_frame(&mut self, frame: u64, t: f64, step: u64, particles: &[FluidParticle]) -> Result<(), String> {
-        ply::encode(&mut self.buffer, particles, &format!("t={t:.9} step={step}"));
+    pub fn write_frame(
+        &mut self,
+        frame: u64,
+        t: f64,
+        step: u64,
+        particles: &[FluidParticle],
+    ) -> Result<(), String> {
+        ply::encode(
+            &mut self.buffer,
+            particles,
+            &format!("t={t:.9} step={step}"),
+        );
         let path = Self::frame_path(&self.dir, frame);
-        atomic::write(&path, &self.buffer).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        atomic::write(&path, &self.buffer)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         self.frames.push((frame, t, step));
         let mut csv = String::from("frame,t,step\n");
         for (f, t, s) in &self.frames {
             let _ = writeln!(csv, "{f},{t:.9},{s}");
         }
         let index = self.dir.join("frames.csv");
-        atomic::write(&index, csv.as_bytes()).map_err(|e| format!("cannot write {}: {e}", index.display()))
+        atomic::write(&index, csv.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", index.display()))
     }
 
     pub fn frames_written(&self) -> usize {

@@ -10,7 +10,9 @@ pub const PROPERTIES: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "rho", "p"];
 pub fn encode(out: &mut Vec<u8>, particles: &[FluidParticle], comment: &str) {
     out.clear();
     out.extend_from_slice(b"ply\nformat binary_little_endian 1.0\n");
-    out.extend_from_slice(format!("comment {comment}\nelement vertex {}\n", particles.len()).as_bytes());
+    out.extend_from_slice(
+        format!("comment {comment}\nelement vertex {}\n", particles.len()).as_bytes(),
+    );
     for p in PROPERTIES {
         out.extend_from_slice(format!("property float {p}\n").as_bytes());
     }
@@ -59,13 +61,22 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
     let count = count.ok_or("no vertex element")?;
     let body = &bytes[end + 11..];
     if body.len() != count * 32 {
-        return Err(format!("the body holds {} bytes, expected {}", body.len(), count * 32));
+        return Err(format!(
+            "the body holds {} bytes, expected {}",
+            body.len(),
+            count * 32
+        ));
     }
     let f = |k: usize| f32::from_le_bytes(body[4 * k..4 * k + 4].try_into().unwrap());
     let particles = (0..count)
         .map(|i| {
             let b = 8 * i;
-            FluidParticle { x: [f(b), f(b + 1), f(b + 2)], v: [f(b + 3), f(b + 4), f(b + 5)], rho: f(b + 6), p: f(b + 7) }
+            FluidParticle {
+                x: [f(b), f(b + 1), f(b + 2)],
+                v: [f(b + 3), f(b + 4), f(b + 5)],
+                rho: f(b + 6),
+                p: f(b + 7),
+            }
         })
         .collect();
     Ok(Decoded { comment, particles })
@@ -78,8 +89,18 @@ mod tests {
     #[test]
     fn round_trip() {
         let ps = vec![
-            FluidParticle { x: [1.0, 2.0, 3.0], v: [-1.0, 0.5, 0.0], rho: 1000.0, p: 12.5 },
-            FluidParticle { x: [0.0, -2.0, 3.5], v: [0.0, 0.0, 9.0], rho: 998.0, p: 0.0 },
+            FluidParticle {
+                x: [1.0, 2.0, 3.0],
+                v: [-1.0, 0.5, 0.0],
+                rho: 1000.0,
+                p: 12.5,
+            },
+            FluidParticle {
+                x: [0.0, -2.0, 3.5],
+                v: [0.0, 0.0, 9.0],
+                rho: 998.0,
+                p: 0.0,
+            },
         ];
         let mut buf = Vec::new();
         encode(&mut buf, &ps, "t=0.5 step=10");

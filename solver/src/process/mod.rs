@@ -47,24 +47,25 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     let frames_total = (duration / frame_dt + 1e-9).floor() as u64;
     let mut particles: Vec<FluidParticle> = Vec::with_capacity(sim.fluid.len());
     let mut frame = 0u64;
-    let mut emit = |sim: &Simulation, frame: u64, particles: &mut Vec<FluidParticle>| -> Result<(), String> {
-        sim.write_particles(particles);
-        if let Some(e) = exporter.as_mut() {
-            e.write_frame(frame, sim.t, sim.step, particles)?;
-        }
-        if let Some(p) = config.publisher.as_ref() {
-            let header = FrameHeader {
-                frame,
-                step: sim.step,
-                t: sim.t,
-                count: particles.len() as u64,
-                rest_density: sim.params.rho0,
-                spacing: sim.params.spacing,
-            };
-            p.publish(header, particles)?;
-        }
-        Ok(())
-    };
+    let mut emit =
+        |sim: &Simulation, frame: u64, particles: &mut Vec<FluidParticle>| -> Result<(), String> {
+            sim.write_particles(particles);
+            if let Some(e) = exporter.as_mut() {
+                e.write_frame(frame, sim.t, sim.step, particles)?;
+            }
+            if let Some(p) = config.publisher.as_ref() {
+                let header = FrameHeader {
+                    frame,
+                    step: sim.step,
+                    t: sim.t,
+                    count: particles.len() as u64,
+                    rest_density: sim.params.rho0,
+                    spacing: sim.params.spacing,
+                };
+                p.publish(header, particles)?;
+            }
+            Ok(())
+        };
     emit(&sim, 0, &mut particles)?;
     let mut progress = progress::Progress::new(config.progress, scene, duration);
     let start = Instant::now();
@@ -84,6 +85,13 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         progress.update(&sim, &report, start.elapsed());
     }
     progress.finish();
-    let summary = Summary::new(&sim, start.elapsed(), setup_time, exporter.as_ref().map(|e| (e.dir().to_path_buf(), e.frames_written())));
+    let summary = Summary::new(
+        &sim,
+        start.elapsed(),
+        setup_time,
+        exporter
+            .as_ref()
+            .map(|e| (e.dir().to_path_buf(), e.frames_written())),
+    );
     Ok((summary, ending))
 }

@@ -29,7 +29,10 @@ impl Progress {
         let quiet = mode == ProgressMode::Quiet;
         let tty = std::io::stdout().is_terminal();
         let bar = (!quiet && tty).then(|| {
-            let bar = ProgressBar::with_draw_target(Some((duration * 1e6) as u64), ProgressDrawTarget::stdout());
+            let bar = ProgressBar::with_draw_target(
+                Some((duration * 1e6) as u64),
+                ProgressDrawTarget::stdout(),
+            );
             bar.set_style(
                 ProgressStyle::with_template("{prefix} [{bar:30}] {msg} | ETA {eta}")
                     .expect("valid template")
@@ -38,7 +41,12 @@ impl Progress {
             bar.set_prefix(scene.name.clone());
             bar
         });
-        Self { bar, lines: !quiet && !tty, duration, next_line: 0.1 * duration }
+        Self {
+            bar,
+            lines: !quiet && !tty,
+            duration,
+            next_line: 0.1 * duration,
+        }
     }
 
     pub fn update(&mut self, sim: &Simulation, report: &StepReport, wall: Duration) {
@@ -53,13 +61,18 @@ impl Progress {
             )
         };
         if let Some(bar) = &self.bar {
-            if sim.step % 16 == 0 {
+            if sim.step.is_multiple_of(16) {
                 bar.set_position((sim.t * 1e6) as u64);
                 bar.set_message(msg());
             }
         } else if self.lines && sim.t >= self.next_line {
             let eta = wall.as_secs_f64() * (self.duration - sim.t) / sim.t.max(1e-12);
-            println!("{} | {:.0} % | ETA {:.0} s", msg(), 100.0 * sim.t / self.duration, eta);
+            println!(
+                "{} | {:.0} % | ETA {:.0} s",
+                msg(),
+                100.0 * sim.t / self.duration,
+                eta
+            );
             self.next_line += 0.1 * self.duration;
         }
     }

@@ -5,12 +5,12 @@
 use iceoryx2::prelude::*;
 
 use common::messages::{FluidParticle, FrameHeader};
-use common::services::ServicePrefix;
+use common::services::{self, ServicePrefix};
 
 pub struct FramePublisher {
     publisher: iceoryx2::port::publisher::Publisher<ipc::Service, [FluidParticle], FrameHeader>,
     // Keeps the service and node alive as long as the publisher.
-    _service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [FluidParticle], FrameHeader>,
+    _service: services::FluidFrames,
     _node: Node<ipc::Service>,
 }
 
@@ -18,33 +18,27 @@ impl FramePublisher {
     /// Opens (or creates) the run's frame service and a publisher for up to
     /// `max_particles` particles per frame (it grows if needed).
     pub fn new(prefix: &ServicePrefix, max_particles: usize) -> Result<Self, String> {
-        let fail = |what: &str, e: &dyn std::fmt::Debug| format!("iceoryx2: cannot {what} for {}: {e:?}", prefix.fluid_frames());
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| fail("create a node", &e))?;
+        let node = services::node()?;
         // Resources of crashed runs would otherwise linger.
         let _ = node.try_cleanup_dead_nodes();
-        let name: ServiceName = prefix.fluid_frames().as_str().try_into().map_err(|e| fail("name the service", &e))?;
-        let service = node
-            .service_builder(&name)
-            .publish_subscribe::<[FluidParticle]>()
-            .user_header::<FrameHeader>()
-            .max_publishers(1)
-            .max_subscribers(8)
-            .history_size(1)
-            .subscriber_max_buffer_size(2)
-            .enable_safe_overflow(true)
-            .open_or_create()
-            .map_err(|e| fail("open the service", &e))?;
+        let service = services::open_fluid_frames(&node, prefix)?;
         let publisher = service
             .publisher_builder()
             .initial_max_slice_len(max_particles.max(1))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .backpressure_strategy(BackpressureStrategy::DiscardData)
             .create()
-            .map_err(|e| fail("create the publisher", &e))?;
-        Ok(Self { publisher, _service: service, _node: node })
+            .map_err(|e| {
+                format!(
+                    "iceoryx2: cannot create the publisher for {}: {e:?}",
+                    prefix.fluid_frames()
+                )
+            })?;
+        Ok(Self {
+            publisher,
+            _service: service,
+            _node: node,
+        })
     }
 
     /// Sends one frame.
@@ -52,10 +46,17 @@ impl FramePublisher {
         let mut sample = self
             .publisher
             .loan_slice_uninit(particles.len())
-            .map_err(|e| format!("iceoryx2: cannot loan a frame of {} particles: {e:?}", particles.len()))?;
+            .map_err(|e| {
+                format!(
+                    "iceoryx2: cannot loan a frame of {} particles: {e:?}",
+                    particles.len()
+                )
+            })?;
         *sample.user_header_mut() = header;
         let sample = sample.write_from_slice(particles);
-        sample.send().map_err(|e| format!("iceoryx2: cannot send a frame: {e:?}"))?;
+        sample
+            .send()
+            .map_err(|e| format!("iceoryx2: cannot send a frame: {e:?}"))?;
         Ok(())
     }
 }

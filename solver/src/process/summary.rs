@@ -28,7 +28,12 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn new(sim: &Simulation, wall: Duration, setup: Duration, export: Option<(PathBuf, usize)>) -> Self {
+    pub fn new(
+        sim: &Simulation,
+        wall: Duration,
+        setup: Duration,
+        export: Option<(PathBuf, usize)>,
+    ) -> Self {
         let (dt_min, dt_median, dt_max) = sim.stats.dt_summary();
         Self {
             fluid_particles: sim.fluid.len(),
@@ -42,7 +47,8 @@ impl Summary {
             limits: sim.stats.limits_summary(),
             wall,
             setup,
-            particle_steps_per_second: sim.fluid.len() as f64 * sim.step as f64 / wall.as_secs_f64().max(1e-9),
+            particle_steps_per_second: sim.fluid.len() as f64 * sim.step as f64
+                / wall.as_secs_f64().max(1e-9),
             density_error_mean: sim.stats.density_error_mean(),
             density_error_max: sim.stats.density_error_max,
             clamped: sim.stats.clamped,
@@ -54,15 +60,53 @@ impl Summary {
 
 impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "particles      {} fluid, {} boundary ({} fluid removed at start: inside or against a boundary)", self.fluid_particles, self.boundary_particles, self.removed_at_start)?;
-        writeln!(f, "effects        {}", if self.effects.is_empty() { "none (pressure and gravity only)".to_string() } else { self.effects.join(", ") })?;
-        writeln!(f, "steps          {} over {:.4} s simulated", self.steps, self.simulated)?;
-        writeln!(f, "dt             min {:.3e} s, median {:.3e} s, max {:.3e} s ({})", self.dt_min, self.dt_median, self.dt_max, self.limits)?;
-        writeln!(f, "wall time      {:.2} s (+ {:.2} s setup)", self.wall.as_secs_f64(), self.setup.as_secs_f64())?;
-        writeln!(f, "throughput     {:.3} M fluid particle-steps/s", self.particle_steps_per_second / 1e6)?;
-        write!(f, "density error  mean {:.3} %, max {:.3} % (compression over rho0)", 100.0 * self.density_error_mean, 100.0 * self.density_error_max)?;
+        writeln!(
+            f,
+            "particles      {} fluid, {} boundary ({} fluid removed at start: inside or against a boundary)",
+            self.fluid_particles, self.boundary_particles, self.removed_at_start
+        )?;
+        writeln!(
+            f,
+            "effects        {}",
+            if self.effects.is_empty() {
+                "none (pressure and gravity only)".to_string()
+            } else {
+                self.effects.join(", ")
+            }
+        )?;
+        writeln!(
+            f,
+            "steps          {} over {:.4} s simulated",
+            self.steps, self.simulated
+        )?;
+        writeln!(
+            f,
+            "dt             min {:.3e} s, median {:.3e} s, max {:.3e} s ({})",
+            self.dt_min, self.dt_median, self.dt_max, self.limits
+        )?;
+        writeln!(
+            f,
+            "wall time      {:.2} s (+ {:.2} s setup)",
+            self.wall.as_secs_f64(),
+            self.setup.as_secs_f64()
+        )?;
+        writeln!(
+            f,
+            "throughput     {:.3} M fluid particle-steps/s",
+            self.particle_steps_per_second / 1e6
+        )?;
+        write!(
+            f,
+            "density error  mean {:.3} %, max {:.3} % (compression over rho0)",
+            100.0 * self.density_error_mean,
+            100.0 * self.density_error_max
+        )?;
         if self.clamped > 0 {
-            write!(f, "\nwarning        the domain box stopped particles {} times: a boundary leaks or the domain is too small", self.clamped)?;
+            write!(
+                f,
+                "\nwarning        the domain box stopped particles {} times: a boundary leaks or the domain is too small",
+                self.clamped
+            )?;
         }
         if let Some((dir, n)) = &self.export {
             write!(f, "\nexport         {n} frames in {}", dir.display())?;

@@ -1,0 +1,207 @@
+#![allow(clippy::result_large_err)]
+//! Every class of bad scene gives its own located message, never a panic.
+
+use std::path::Path;
+
+use wcsph_common::scene::{Override, SceneError, SceneErrorKind, parse_scene};
+
+const GOOD: &str = r#"
+name = "t"
+spacing = 0.01
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+
+[physics]
+c0_factor = 10.0
+
+[[fluid]]
+shape = "box"
+min = [0.1, 0.1, 0.1]
+max = [0.5, 0.5, 0.5]
+
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+"#;
+
+fn parse(text: &str) -> Result<wcsph_common::scene::Scene, SceneError> {
+    parse_scene(text, Path::new("test.toml"), &[])
+}
+
+fn error(text: &str) -> SceneError {
+    parse(text).expect_err("the scene should be rejected")
+}
+
+#[test]
+fn a_good_scene_parses_with_defaults() {
+    let s = parse(GOOD).unwrap();
+    assert_eq!(s.spacing, 0.01);
+    assert_eq!(s.physics.rest_density, 1000.0);
+    assert_eq!(s.physics.gamma, 7.0);
+    assert!(
+        s.effects.viscosity.is_none(),
+        "an effect is off unless its table is present"
+    );
+    assert_eq!(s.fluid.len(), 1);
+    // c0 = 10 sqrt(2 g H), H from the fluid top (0.5) to the domain floor (0).
+    assert!((s.speed_of_sound() - 10.0 * (2.0f64 * 9.81 * 0.5).sqrt()).abs() < 1e-9);
+}
+
+#[test]
+fn syntax_errors_are_located() {
+    let e = error("spacing = \nname = 1");
+    assert_eq!(e.kind, SceneErrorKind::Syntax);
+    assert_eq!(e.line.map(|l| l.0), Some(1));
+    assert!(e.to_string().starts_with("test.toml:1:"), "{e}");
+}
+
+#[test]
+fn unknown_keys_suggest_the_closest_valid_one() {
+    let e = error(&GOOD.replace("c0_factor", "c0_facter"));
+    assert_eq!(e.kind, SceneErrorKind::UnknownKey);
+    assert_eq!(e.key, "physics.c0_facter");
+    assert!(e.message.contains("did you mean `c0_factor`?"), "{e}");
+    assert_eq!(e.line.map(|l| l.0), Some(10), "{e}");
+    let e = error(&GOOD.replace("name = \"t\"", "nmae = \"t\""));
+    assert!(e.message.contains("did you mean `name`?"), "{e}");
+}
+
+#[test]
+fn missing_keys_are_named() {
+    let e = error(&GOOD.replace("spacing = 0.01", ""));
+    assert_eq!(e.kind, SceneErrorKind::MissingKey);
+    assert_eq!(e.key, "spacing");
+    let e = error(&GOOD.replace("max = [0.5, 0.5, 0.5]", ""));
+    assert_eq!(e.kind, SceneErrorKind::MissingKey);
+    assert!(e.key.starts_with("fluid[0]"), "{e}");
+}
+
+#[test]
+fn wrong_types_and_unknown_choices_are_named() {
+    let e = error(&GOOD.replace("spacing = 0.01", "spacing = \"small\""));
+    assert_eq!(e.kind, SceneErrorKind::InvalidType);
+    assert_eq!(e.key, "spacing");
+    assert_eq!(e.value.as_deref(), Some("\"small\""));
+    assert_eq!(e.line.map(|l| l.0), Some(3));
+    let e = error(&GOOD.replace("shape = \"tank\"", "shape = \"tnak\""));
+    assert_eq!(e.kind, SceneErrorKind::InvalidType);
+    assert!(e.message.contains("did you mean `tank`?"), "{e}");
+    let e = error(&GOOD.replace(
+        "max = [1.0, 1.0, 1.0]\n\n[physics]",
+        "max = [1.0, 1.0]\n\n[physics]",
+    ));
+    assert_eq!(e.kind, SceneErrorKind::InvalidType);
+    assert_eq!(e.key, "domain.max");
+}
+
+#[test]
+fn a_zero_spacing_is_rejected_with_what_is_allowed() {
+    let e = error(&GOOD.replace("spacing = 0.01", "spacing = 0.0"));
+    assert_eq!(e.kind, SceneErrorKind::InvalidValue);
+    assert_eq!(e.key, "spacing");
+    assert_eq!(e.value.as_deref(), Some("0.0"));
+    assert_eq!(e.line.map(|l| l.0), Some(3));
+    assert!(e.message.contains("> 0"), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "test.toml:3:11: `spacing` = 0.0: must be > 0 (the particle spacing in metres, e.g. 0.01)"
+    );
+}
+
+#[test]
+fn a_fluid_block_outside_the_domain_is_rejected() {
+    let e = error(&GOOD.replace("max = [0.5, 0.5, 0.5]", "max = [1.5, 0.5, 0.5]"));
+    assert_eq!(e.kind, SceneErrorKind::InvalidValue);
+    assert_eq!(e.key, "fluid[0]");
+    assert!(e.message.contains("leaves the domain"), "{e}");
+    assert_eq!(e.line.map(|l| l.0), Some(12), "{e}");
+    assert_eq!(e.value, None);
+}
+
+#[test]
+fn inverted_boxes_and_bad_numbers_are_rejected() {
+    let e = error(&GOOD.replace("max = [0.5, 0.5, 0.5]", "max = [0.05, 0.5, 0.5]"));
+    assert_eq!(e.key, "fluid[0].max");
+    let e = error(&GOOD.replace("c0_factor = 10.0", "c0_factor = -1.0"));
+    assert_eq!(e.key, "physics.c0_factor");
+    let e = error(&GOOD.replace("c0_factor = 10.0", "cfl = 1.5"));
+    assert_eq!(e.key, "physics.cfl");
+    let e = error(&GOOD.replace("c0_factor = 10.0", "c0_factor = nan"));
+    assert!(e.message.contains("finite"), "{e}");
+    let e = error(&GOOD.replace("spacing = 0.01", "spacing = 1e-5"));
+    assert!(e.message.contains("million"), "{e}");
+}
+
+#[test]
+fn a_scene_without_fluid_is_rejected() {
+    let text = GOOD.replace(
+        "[[fluid]]\nshape = \"box\"\nmin = [0.1, 0.1, 0.1]\nmax = [0.5, 0.5, 0.5]\n",
+        "",
+    );
+    let e = error(&text);
+    assert_eq!(e.key, "fluid");
+}
+
+#[test]
+fn heightfields_need_exactly_one_source() {
+    let text = format!(
+        "{GOOD}\n[[boundary]]\nshape = \"heightfield\"\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\n"
+    );
+    assert!(error(&text).message.contains("exactly one of"));
+    let text = format!(
+        "{GOOD}\n[[boundary]]\nshape = \"heightfield\"\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\nformula = \"0.1 * (\"\n"
+    );
+    let e = error(&text);
+    assert_eq!(e.key, "boundary[1].formula");
+    let text = format!(
+        "{GOOD}\n[[boundary]]\nshape = \"heightfield\"\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\nformula = \"0.05 * math::sin(10 * x) + 0.1\"\n"
+    );
+    assert!(parse(&text).is_ok());
+}
+
+#[test]
+fn overrides_change_values_and_errors_name_them() {
+    let o = |s: &str| Override::parse(s).unwrap();
+    let s = parse_scene(
+        GOOD,
+        Path::new("t.toml"),
+        &[
+            o("spacing=0.02"),
+            o("physics.cfl=0.3"),
+            o("fluid.0.max=[0.4,0.4,0.4]"),
+        ],
+    )
+    .unwrap();
+    assert_eq!(s.spacing, 0.02);
+    assert_eq!(s.physics.cfl, 0.3);
+    assert!(
+        matches!(s.fluid[0], wcsph_common::scene::FluidBlock::Box { max, .. } if max == [0.4, 0.4, 0.4])
+    );
+    let e = parse_scene(GOOD, Path::new("t.toml"), &[o("spacing=0")]).unwrap_err();
+    assert_eq!(e.from_override.as_deref(), Some("spacing=0"));
+    assert!(e.to_string().contains("(from --set spacing=0)"), "{e}");
+    let e = parse_scene(GOOD, Path::new("t.toml"), &[o("physics.c0_facter=3")]).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::UnknownKey);
+    assert!(e.message.contains("did you mean `c0_factor`?"));
+    let e = parse_scene(GOOD, Path::new("t.toml"), &[o("fluid.3.max=[1,1,1]")]).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::BadOverride);
+    assert!(Override::parse("spacing").is_err());
+    assert!(Override::parse("=3").is_err());
+}
+
+#[test]
+fn shipped_scenes_are_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            wcsph_common::scene::load_scene(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "scenes/ should ship at least four scenes");
+}

@@ -1,0 +1,299 @@
+//! The `wcsph` binary as a user runs it: bad input gets a clear error and exit
+//! code 2, a run exports PLY frames and frames.csv atomically, Ctrl-C stops it
+//! with every written frame intact, and frames are published over iceoryx2.
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use solver::export::ply;
+use wcsph_tests::{root, temp_dir, wcsph_bin};
+
+fn wcsph() -> Command {
+    let mut c = Command::new(wcsph_bin());
+    c.current_dir(root());
+    c
+}
+
+fn write_scene(dir: &std::path::Path, text: &str) -> std::path::PathBuf {
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn bad_scenes_and_flags_fail_with_located_messages() {
+    let dir = temp_dir("bad-scenes");
+    let good = std::fs::read_to_string(root().join("scenes/dam_break.toml")).unwrap();
+    let cases = [
+        (
+            good.replace("spacing = 0.005", "spacing = 0"),
+            "`spacing` = 0: must be > 0",
+        ),
+        (
+            good.replace("c0_factor = 10.0", "c0_facter = 10.0"),
+            "did you mean `c0_factor`?",
+        ),
+        (
+            good.replace("shape = \"tank\"", "shape = \"tnak\""),
+            "did you mean `tank`?",
+        ),
+        (
+            good.replace("max = [0.1, 0.2, 0.05]", "max = [0.9, 0.2, 0.05]"),
+            "leaves the domain",
+        ),
+        ("spacing = [".to_string(), "not valid TOML"),
+    ];
+    for (text, expected) in cases {
+        let path = write_scene(&dir, &text);
+        let out = wcsph()
+            .args(["run", path.to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "exit code for {expected}: {stderr}"
+        );
+        assert!(
+            stderr.contains(expected),
+            "expected `{expected}` in: {stderr}"
+        );
+        assert!(
+            stderr.contains("scene.toml:"),
+            "the message names the file and line: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    let out = wcsph()
+        .args(["run", "no/such/scene.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read the scene file"));
+    let out = wcsph()
+        .args(["run", "scenes/dam_break.toml", "--set", "physics.cfl"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected key=value"));
+    let out = wcsph()
+        .args(["run", "scenes/dam_break.toml", "--threads", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "clap rejects a zero thread count"
+    );
+}
+
+fn read_frames_csv(dir: &std::path::Path) -> Vec<(u64, f64, u64)> {
+    let text = std::fs::read_to_string(dir.join("frames.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("frame,t,step"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].parse().unwrap(),
+                f[1].parse().unwrap(),
+                f[2].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// Every frame listed in frames.csv exists, decodes, and agrees with its header.
+fn check_export(dir: &std::path::Path) -> usize {
+    let frames = read_frames_csv(dir);
+    let mut count = None;
+    for (k, (frame, t, step)) in frames.iter().enumerate() {
+        assert_eq!(*frame as usize, k);
+        let bytes = std::fs::read(dir.join(format!("fluid_{frame:05}.ply"))).unwrap();
+        let d = ply::decode(&bytes).unwrap_or_else(|e| panic!("frame {frame}: {e}"));
+        assert_eq!(d.comment, format!("t={t:.9} step={step}"));
+        assert!(
+            d.particles
+                .iter()
+                .all(|p| p.x.iter().chain(&p.v).all(|c| c.is_finite()) && p.rho > 0.0)
+        );
+        assert_eq!(
+            *count.get_or_insert(d.particles.len()),
+            d.particles.len(),
+            "particle count is constant"
+        );
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    frames.len()
+}
+
+#[test]
+fn a_run_exports_every_frame_and_prints_a_summary() {
+    let dir = temp_dir("export");
+    let out = wcsph()
+        .args([
+            "run",
+            "scenes/dam_break.toml",
+            "--set",
+            "spacing=0.01",
+            "--set",
+            "output.duration=0.05",
+            "--set",
+            "output.fps=100",
+        ])
+        .args(["--export", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(check_export(&dir), 6, "frames 0..=5 for 0.05 s at 100 fps");
+    let frames = read_frames_csv(&dir);
+    assert!(
+        (frames[5].1 - 0.05).abs() < 1e-9,
+        "frames land exactly on their times"
+    );
+    for key in [
+        "fluid,",
+        "steps",
+        "dt ",
+        "min",
+        "median",
+        "wall time",
+        "particle-steps/s",
+        "density error",
+    ] {
+        assert!(stdout.contains(key), "summary lacks `{key}`:\n{stdout}");
+    }
+}
+
+#[test]
+fn ctrl_c_stops_cleanly_with_frames_intact() {
+    let dir = temp_dir("interrupt");
+    let mut child = wcsph()
+        .args([
+            "run",
+            "scenes/dam_break.toml",
+            "--set",
+            "spacing=0.01",
+            "--set",
+            "output.duration=30",
+            "--set",
+            "output.fps=200",
+            "--quiet",
+        ])
+        .args(["--export", dir.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !dir.join("frames.csv").is_file() || read_frames_csv(&dir).len() < 3 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no frames written"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // SAFETY: kill(2) on the child we started.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let stopped = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            stopped.elapsed() < Duration::from_secs(10),
+            "the run did not stop after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(status.code(), Some(130), "exit code 130 after Ctrl-C");
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("stopped by Ctrl-C"), "{stdout}");
+    assert!(
+        stdout.contains("particle-steps/s"),
+        "the summary is printed: {stdout}"
+    );
+    assert!(check_export(&dir) >= 3);
+}
+
+#[test]
+fn frames_are_published_over_iceoryx2() {
+    let prefix =
+        common::services::ServicePrefix::new(&format!("test-{}", std::process::id())).unwrap();
+    let node = common::services::node().unwrap();
+    let service = common::services::open_fluid_frames(&node, &prefix).unwrap();
+    let subscriber = service.subscriber_builder().create().unwrap();
+    let mut child = wcsph()
+        .args([
+            "proc",
+            "solver",
+            "--scene",
+            "scenes/dam_break.toml",
+            "--quiet",
+            "--prefix",
+            prefix.as_str(),
+        ])
+        .args([
+            "--set",
+            "spacing=0.01",
+            "--set",
+            "output.duration=0.1",
+            "--set",
+            "output.fps=50",
+        ])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let mut frames = Vec::new();
+    loop {
+        while let Some(sample) = subscriber.receive().unwrap() {
+            let h = *sample.user_header();
+            assert_eq!(h.count as usize, sample.payload().len());
+            assert!(
+                sample
+                    .payload()
+                    .iter()
+                    .all(|p| p.rho > 0.0 && p.x.iter().all(|c| c.is_finite()))
+            );
+            frames.push(h);
+        }
+        if child.try_wait().unwrap().is_some() {
+            while let Some(sample) = subscriber.receive().unwrap() {
+                frames.push(*sample.user_header());
+            }
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(child.wait().unwrap().success());
+    assert!(!frames.is_empty(), "no frame arrived");
+    assert!(
+        frames
+            .windows(2)
+            .all(|w| w[1].frame > w[0].frame && w[1].t > w[0].t),
+        "frames arrive in order"
+    );
+    let last = frames.last().unwrap();
+    assert_eq!(
+        last.frame, 5,
+        "the last frame (t = 0.1 s at 50 fps) arrives"
+    );
+    assert!((last.t - 0.1).abs() < 1e-9);
+    assert_eq!(last.spacing, 0.01);
+}
