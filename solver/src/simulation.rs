@@ -3,8 +3,9 @@
 //! 1. neighbourhood: sort the particles into the grid, build neighbour lists
 //!    (Algorithm 3.1 line 5, done first so every step starts from fresh lists);
 //! 2. density rho_i by summation (eq. 5) and pressure p_i by the state equation (eq. 6);
-//! 3. pressure acceleration (eq. 7) against fluid and boundaries (Akinci 2012), plus gravity;
-//! 4. the non-pressure effects the scene switches on (viscosity, eqs. 8-9, ...);
+//! 3. pressure acceleration (eq. 7) against fluid and boundaries (Akinci 2012), plus gravity,
+//!    and the pairwise effects the scene switches on (viscosity, eqs. 8-9) in the same loop;
+//! 4. the other non-pressure effects the scene switches on, each a pass of its own;
 //! 5. the time step from the acoustic, viscous and force limits;
 //! 6. symplectic Euler: v += a dt, then x += v dt with the new velocity
 //!    (the thesis's line 9 uses the old velocity, which is unstable);
@@ -19,7 +20,7 @@ use common::messages::FluidParticle;
 use common::scene::Scene;
 
 use crate::boundary::BoundarySet;
-use crate::effects::{Effect, StepView, effects_for};
+use crate::effects::{Effect, PairTerm, StepView, ViscosityTerm, effects_for};
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
 use crate::grid::{Grid, permute};
 use crate::kernel::Kernel;
@@ -341,8 +342,22 @@ impl Simulation {
     /// pumps energy into the particles along the walls under gravity until the
     /// fluid boils (measured: a still tank reached 3 m/s within a second).
     fn compute_pressure_accelerations(&mut self) {
+        // An effect that supplies a pairwise term (viscosity) is evaluated in this
+        // pass's neighbour loop, sharing x_ij and grad W_ij, instead of a pass of its own.
+        match self.effects.iter().find_map(|e| e.pair_term()) {
+            Some(PairTerm::Viscosity(term)) => self.pressure_pass::<true>(term),
+            None => self.pressure_pass::<false>(ViscosityTerm::default()),
+        }
+        for (effect, (_, _, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
+            if effect.pair_term().is_some() {
+                *runs += 1;
+            }
+        }
+    }
+
+    fn pressure_pass<const VISCOSITY: bool>(&mut self, visc: ViscosityTerm) {
         let f = &mut self.fluid;
-        let (x, p, dp, m) = (&f.x, &f.p, &f.p_over_rho2, f.mass);
+        let (x, v, rho, p, dp, m) = (&f.x, &f.v, &f.rho, &f.p, &f.p_over_rho2, f.mass);
         let b = &self.boundary;
         let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
         let objects = b.objects.len().max(1);
@@ -356,22 +371,38 @@ impl Simulation {
                 let base = blk * BLOCK;
                 for (k, ai) in a_blk.iter_mut().enumerate() {
                     let i = base + k;
-                    let xi = x[i];
+                    let (xi, vi) = (x[i], v[i]);
                     let dpi = dp[i];
                     let mut acc = Vec3::ZERO;
+                    let mut lap = Vec3::ZERO;
                     for &j in nb.fluid(i) {
                         let j = j as usize;
                         let x_ij = xi - x[j];
-                        acc -= kernel.grad_w(x_ij, x_ij.length()) * (m * (dpi + dp[j]));
+                        let r2 = x_ij.length_squared();
+                        let grad = kernel.grad_w(x_ij, r2.sqrt());
+                        acc -= grad * (m * (dpi + dp[j]));
+                        if VISCOSITY {
+                            lap +=
+                                grad * (m * (vi - v[j]).dot(x_ij) / (rho[j] * (r2 + visc.eps_h2)));
+                        }
                     }
-                    if p[i] != 0.0 {
+                    let mut lap_b = Vec3::ZERO;
+                    if p[i] != 0.0 || (VISCOSITY && visc.boundary > 0.0) {
                         for &kb in nb.boundary(i) {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
-                            let a_ib = kernel.grad_w(x_ib, x_ib.length()) * (b.psi[kb] * dpi);
+                            let r2 = x_ib.length_squared();
+                            let grad = kernel.grad_w(x_ib, r2.sqrt());
+                            let a_ib = grad * (b.psi[kb] * dpi);
                             acc -= a_ib;
                             reaction[b.object[kb] as usize] += (a_ib * m).as_dvec3();
+                            if VISCOSITY {
+                                lap_b += grad * (b.psi[kb] * vi.dot(x_ib) / (r2 + visc.eps_h2));
+                            }
                         }
+                    }
+                    if VISCOSITY {
+                        acc += lap * visc.fluid + lap_b * (visc.boundary / rho[i]);
                     }
                     *ai = acc + params.gravity;
                 }
@@ -395,6 +426,9 @@ impl Simulation {
             rest_density: self.params.rho0,
         };
         for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
+            if effect.pair_term().is_some() {
+                continue; // evaluated inside the pressure pass
+            }
             let start = Instant::now();
             effect.apply(&view, &mut a);
             *time += start.elapsed();
@@ -547,5 +581,92 @@ impl Simulation {
             + 12 * self.scratch.capacity()
             + 18 * self.boundary.x.capacity()
             + 8 * self.grid.cell_count() * 3
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fused_viscosity_equals_its_separate_pass() {
+        let mut scene = crate::bench::dam_break_scene(2000);
+        scene.effects.viscosity = Some(common::scene::Viscosity {
+            fluid: 1e-3,
+            boundary: 2e-3,
+        });
+        let mut sim = Simulation::new(&scene).unwrap();
+        for _ in 0..30 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        sim.update_neighbourhood();
+        sim.compute_density_pressure();
+        sim.compute_pressure_accelerations();
+        let fused = sim.fluid.a.clone();
+        sim.pressure_pass::<false>(ViscosityTerm::default());
+        let without = sim.fluid.a.clone();
+        let mut a = without.clone();
+        let view = StepView {
+            fluid: &sim.fluid,
+            boundary: &sim.boundary,
+            neighbours: &sim.neighbours,
+            kernel: &sim.kernel,
+            rest_density: sim.params.rho0,
+        };
+        sim.effects[0].apply(&view, &mut a);
+        let scale = fused.iter().map(|v| v.length()).fold(0.0, f32::max);
+        let worst = fused
+            .iter()
+            .zip(&a)
+            .map(|(x, y)| (*x - *y).length())
+            .fold(0.0, f32::max);
+        assert!(
+            worst <= 1e-5 * scale,
+            "fused and separate viscosity differ by {worst} (scale {scale})"
+        );
+        // And viscosity changed something: the test would pass vacuously otherwise.
+        let effect = without
+            .iter()
+            .zip(&fused)
+            .map(|(x, y)| (*x - *y).length())
+            .fold(0.0, f32::max);
+        assert!(
+            effect > 100.0 * worst.max(1e-9),
+            "viscosity changes accelerations by up to {effect}, the paths differ by {worst}"
+        );
+    }
+
+    #[test]
+    fn only_the_effects_a_scene_calls_for_run() {
+        let mut scene = crate::bench::dam_break_scene(1000);
+        scene.effects.viscosity = None;
+        let mut sim = Simulation::new(&scene).unwrap();
+        sim.step(f64::INFINITY).unwrap();
+        assert!(
+            sim.effects.is_empty() && sim.times.effects.is_empty(),
+            "no viscosity table, no viscosity module"
+        );
+        // A table with zero coefficients is off too.
+        scene.effects.viscosity = Some(common::scene::Viscosity {
+            fluid: 0.0,
+            boundary: 0.0,
+        });
+        assert!(Simulation::new(&scene).unwrap().effects.is_empty());
+        scene.effects.viscosity = Some(common::scene::Viscosity {
+            fluid: 1e-4,
+            boundary: 0.0,
+        });
+        let mut sim = Simulation::new(&scene).unwrap();
+        for _ in 0..3 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        assert_eq!(
+            sim.times
+                .effects
+                .iter()
+                .map(|(n, _, runs)| (*n, *runs))
+                .collect::<Vec<_>>(),
+            vec![("viscosity", 3)]
+        );
     }
 }

@@ -22,12 +22,36 @@ pub struct StepView<'a> {
     pub rest_density: f32,
 }
 
-/// A non-pressure effect: one pass over the particles that adds an acceleration.
+/// Coefficients of the viscosity term of eq. (9), evaluated pairwise inside the
+/// pressure pass: a_i += fluid * lap_f + boundary / rho_i * lap_b.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ViscosityTerm {
+    /// eta 2 (d + 2) between fluid particles.
+    pub fluid: f32,
+    /// eta_b 2 (d + 2) against boundary samples.
+    pub boundary: f32,
+    /// 0.01 h^2.
+    pub eps_h2: f32,
+}
+
+/// A pairwise term that the pressure pass evaluates in its own neighbour loop.
+#[derive(Debug, Clone, Copy)]
+pub enum PairTerm {
+    Viscosity(ViscosityTerm),
+}
+
+/// A non-pressure effect: it adds an acceleration, either in a pass of its own
+/// ([`Effect::apply`]) or as a pairwise term fused into the pressure pass
+/// ([`Effect::pair_term`]), which saves a traversal of the neighbour lists.
 pub trait Effect: Send + Sync {
     /// Name as it appears in statistics (`viscosity`, ...).
     fn name(&self) -> &'static str;
-    /// Adds this effect's acceleration to `a` (indexed like the fluid).
+    /// Adds this effect's acceleration to `a` (indexed like the fluid) in a pass of its own.
     fn apply(&self, view: &StepView, a: &mut [Vec3]);
+    /// The pairwise term, for effects the pressure pass evaluates instead of `apply`.
+    fn pair_term(&self) -> Option<PairTerm> {
+        None
+    }
     /// The largest time step this effect allows for particle spacing `spacing`, if it limits it.
     fn dt_limit(&self, _spacing: f32) -> Option<f32> {
         None

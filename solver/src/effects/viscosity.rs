@@ -7,7 +7,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::{Effect, StepView};
+use super::{Effect, PairTerm, StepView, ViscosityTerm};
 use crate::neighbours::BLOCK;
 
 /// Dimension d of eq. (9).
@@ -76,6 +76,16 @@ impl Effect for Viscosity {
                     *ai += lap;
                 }
             });
+    }
+
+    /// The step fuses this effect into the pressure pass; `apply` is the same
+    /// term as a pass of its own (kept for tests and as the readable reference).
+    fn pair_term(&self) -> Option<PairTerm> {
+        Some(PairTerm::Viscosity(ViscosityTerm {
+            fluid: self.fluid * 2.0 * (D + 2.0),
+            boundary: self.boundary * 2.0 * (D + 2.0),
+            eps_h2: self.eps_h2,
+        }))
     }
 
     /// Viscous limit dt <= 0.125 h^2 / eta (h the particle spacing).
