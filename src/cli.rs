@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-/// WCSPH fluid simulation coupled with rapier rigid bodies.
+/// Weakly compressible SPH fluid simulation.
 ///
 /// With no command, runs the default scene and exports frames to ./out.
 #[derive(Debug, Parser)]

@@ -114,12 +114,23 @@ pub fn measure(
         let peak = proc_status_kib("VmHWM:");
         let w = wall.as_secs_f64();
         let t = &sim.times;
+        // Effects fused into the pressure pass are timed with it.
+        let fused: Vec<&str> = sim
+            .effects
+            .iter()
+            .filter(|e| e.pair_term().is_some())
+            .map(|e| e.name())
+            .collect();
+        let forces = std::iter::once("forces")
+            .chain(fused.iter().copied())
+            .collect::<Vec<_>>()
+            .join("+");
         let mut shares = vec![
             ("neighbours".to_string(), t.neighbours.as_secs_f64() / w),
             ("density".to_string(), t.density.as_secs_f64() / w),
-            ("forces".to_string(), t.forces.as_secs_f64() / w),
+            (forces, t.forces.as_secs_f64() / w),
         ];
-        for (name, d, _) in &t.effects {
+        for (name, d, _) in t.effects.iter().filter(|(n, _, _)| !fused.contains(n)) {
             shares.push((name.to_string(), d.as_secs_f64() / w));
         }
         shares.push(("integrate".to_string(), t.integrate.as_secs_f64() / w));
