@@ -219,6 +219,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn png_heightfields_map_black_and_white_to_the_height_range() {
+        // A 3 x 2 grayscale image: columns black, gray, white.
+        let path = std::env::temp_dir().join(format!("wcsph-hf-{}.png", std::process::id()));
+        {
+            let file = std::fs::File::create(&path).unwrap();
+            let mut enc = png::Encoder::new(std::io::BufWriter::new(file), 3, 2);
+            enc.set_color(png::ColorType::Grayscale);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut w = enc.write_header().unwrap();
+            w.write_image_data(&[0, 128, 255, 0, 128, 255]).unwrap();
+        }
+        let hf = Heightfield::from_png(&path, [0.0, 0.0], [1.0, 0.5], [0.1, 0.3], 0.05).unwrap();
+        assert!((hf.height_at(0.0, 0.2) - 0.1).abs() < 1e-9);
+        assert!((hf.height_at(1.0, 0.2) - 0.3).abs() < 1e-9);
+        assert!((hf.height_at(0.5, 0.2) - (0.1 + 0.2 * 128.0 / 255.0)).abs() < 1e-6);
+        let _ = std::fs::remove_file(&path);
+        // A file that is not a PNG is an error, not a panic.
+        let bad = std::env::temp_dir().join(format!("wcsph-hf-bad-{}.png", std::process::id()));
+        std::fs::write(&bad, b"not a png").unwrap();
+        let err = Heightfield::from_png(&bad, [0.0, 0.0], [1.0, 1.0], [0.0, 1.0], 0.1)
+            .err()
+            .unwrap();
+        assert!(err.contains("not a readable PNG"), "{err}");
+        let _ = std::fs::remove_file(&bad);
+    }
+
+    #[test]
     fn steps_are_filled_with_vertical_samples() {
         let step = |x: f64, _z: f64| Ok(if x < 0.5 { 0.0 } else { 0.5 });
         let hf = Heightfield::from_fn([0.0, 0.0], [1.0, 0.1], 0.1, step).unwrap();

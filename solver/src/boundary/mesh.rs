@@ -135,6 +135,24 @@ mod tests {
     }
 
     #[test]
+    fn obj_files_load_scaled_and_translated() {
+        let path = std::env::temp_dir().join(format!("wcsph-mesh-{}.obj", std::process::id()));
+        // A tetrahedron with a quad-free face list.
+        std::fs::write(
+            &path,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+        )
+        .unwrap();
+        let m = TriangleMesh::load_obj(&path, 2.0, DVec3::new(1.0, 0.0, 0.0)).unwrap();
+        assert_eq!(m.triangles.len(), 4);
+        assert!(m.contains(DVec3::new(1.3, 0.3, 0.3)));
+        assert!(!m.contains(DVec3::new(0.9, 0.3, 0.3)));
+        std::fs::write(&path, "# nothing here\n").unwrap();
+        assert!(TriangleMesh::load_obj(&path, 1.0, DVec3::ZERO).is_err());
+        let _ = std::fs::remove_file(&path);
+    }
+
+    #[test]
     fn inside_test_of_a_cube() {
         let m = unit_cube();
         assert!(m.contains(DVec3::splat(0.5)));
