@@ -15,7 +15,8 @@ use rayon::prelude::*;
 #[derive(Debug, Clone)]
 pub struct Grid {
     origin: Vec3,
-    inv_cell: f32,
+    /// 1 / cell edge per axis (x cells are `SPLIT_X` times narrower).
+    inv_cell: Vec3,
     dims: [i32; 3],
     /// Linear cell index (x fastest) -> rank: (Morton code of (y, z), x).
     rank: Vec<u32>,
@@ -39,12 +40,20 @@ fn morton2(y: u32, z: u32) -> u64 {
     spread(y) | (spread(z) << 1)
 }
 
+/// Cells are this many times narrower along x than the support radius: a run of
+/// `2 SPLIT_X + 1` cells then spans 2.5 support radii instead of 3, so a particle
+/// tests about a sixth fewer candidates, at no cost in the number of runs.
+const SPLIT_X: i32 = 2;
+
 impl Grid {
-    /// A grid over `[min, max]` (plus a padding cell) with cells of edge `cell`.
+    /// A grid over `[min, max]` (plus padding) for neighbours within `cell`: cells
+    /// of edge `cell` in y and z and `cell / SPLIT_X` in x.
     pub fn new(min: Vec3, max: Vec3, cell: f32) -> Self {
-        let origin = min - Vec3::splat(cell);
+        let edge = Vec3::new(cell / SPLIT_X as f32, cell, cell);
+        let pad = [SPLIT_X, 1, 1];
+        let origin = min - edge * Vec3::new(pad[0] as f32, 1.0, 1.0);
         let extent = max - min;
-        let dims = [0, 1, 2].map(|a| (extent[a] / cell).ceil().max(1.0) as i32 + 2);
+        let dims = [0, 1, 2].map(|a| (extent[a] / edge[a]).ceil().max(1.0) as i32 + 2 * pad[a]);
         let n = dims.iter().map(|&d| d as usize).product::<usize>();
         let mut order: Vec<(u64, u32, u32)> = (0..n as u32)
             .map(|lin| {
@@ -61,7 +70,7 @@ impl Grid {
         }
         Self {
             origin,
-            inv_cell: 1.0 / cell,
+            inv_cell: Vec3::ONE / edge,
             dims,
             rank,
             cell_start: vec![0; n + 1],
@@ -78,7 +87,7 @@ impl Grid {
     pub fn coords(&self, x: Vec3) -> [i32; 3] {
         let c = (x - self.origin) * self.inv_cell;
         [
-            (c.x as i32).clamp(1, self.dims[0] - 2),
+            (c.x as i32).clamp(SPLIT_X, self.dims[0] - 1 - SPLIT_X),
             (c.y as i32).clamp(1, self.dims[1] - 2),
             (c.z as i32).clamp(1, self.dims[2] - 2),
         ]
@@ -130,16 +139,17 @@ impl Grid {
         }
     }
 
-    /// The index ranges of the particles in the 27 cells around cell `c` (which
-    /// must come from [`Grid::coords`]): 9 runs of 3 consecutive cells; empty runs
-    /// are dropped. Returns how many of `out` were filled.
+    /// The index ranges of the particles in the cells around cell `c` (which must
+    /// come from [`Grid::coords`]) that may hold neighbours: 9 runs (3 x 3 in y, z)
+    /// of `2 SPLIT_X + 1` consecutive cells along x; empty runs are dropped.
+    /// Returns how many of `out` were filled.
     #[inline(always)]
     pub fn neighbour_ranges(&self, c: [i32; 3], out: &mut [(u32, u32); 9]) -> usize {
         let mut n = 0;
         for dz in -1..=1 {
             for dy in -1..=1 {
-                let r = self.rank[self.linear([c[0] - 1, c[1] + dy, c[2] + dz])] as usize;
-                let (s, e) = (self.cell_start[r], self.cell_start[r + 3]);
+                let r = self.rank[self.linear([c[0] - SPLIT_X, c[1] + dy, c[2] + dz])] as usize;
+                let (s, e) = (self.cell_start[r], self.cell_start[r + 2 * SPLIT_X as usize + 1]);
                 if s < e {
                     out[n] = (s, e);
                     n += 1;
