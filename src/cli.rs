@@ -93,6 +93,9 @@ pub struct BenchArgs {
     /// Measured steps per size (after warm-up).
     #[arg(long, default_value_t = 40)]
     pub steps: u64,
+    /// Runs per configuration; the fastest is reported (the machine may be shared).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..))]
+    pub repeat: u16,
 }
 
 #[derive(Debug, Subcommand)]

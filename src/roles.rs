@@ -145,7 +145,7 @@ pub fn check(args: CheckArgs) -> ExitCode {
 
 /// `wcsph bench`.
 pub fn bench(args: BenchArgs) -> ExitCode {
-    match solver::bench::run(&args.sizes, &args.threads, args.steps) {
+    match solver::bench::run(&args.sizes, &args.threads, args.steps, args.repeat as usize) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

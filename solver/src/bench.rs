@@ -57,8 +57,11 @@ pub struct BenchResult {
     pub wall: Duration,
     /// (phase, share of the wall time).
     pub shares: Vec<(String, f64)>,
-    /// Peak resident memory above the process's baseline, per fluid particle, bytes.
+    /// Peak resident memory above the process's baseline, per fluid particle, bytes
+    /// (a lower bound when an earlier measurement left memory to reuse).
     pub peak_bytes_per_particle: Option<f64>,
+    /// Heap held by the solver's arrays (fluid, boundary, grid, lists), per fluid particle.
+    pub heap_bytes_per_particle: f64,
 }
 
 impl BenchResult {
@@ -147,23 +150,39 @@ pub fn measure(
             wall,
             shares,
             peak_bytes_per_particle,
+            heap_bytes_per_particle: sim.heap_bytes() as f64 / n as f64,
         })
     })
 }
 
-/// Runs and prints the whole benchmark.
-pub fn run(sizes: &[usize], threads: &[usize], steps: u64) -> Result<(), String> {
+/// Runs and prints the whole benchmark; each configuration is measured `repeat`
+/// times and the fastest run is kept (the machine may be shared).
+pub fn run(sizes: &[usize], threads: &[usize], steps: u64, repeat: usize) -> Result<(), String> {
     println!(
-        "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on), {steps} steps after 20 warm-up steps"
+        "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on), {steps} steps after 20 warm-up steps, best of {repeat}"
     );
     println!(
-        "{:>8} {:>8} {:>7} {:>12} {:>10}  {:<58} {:>10}",
-        "fluid", "boundary", "threads", "M p-steps/s", "ns/p-step", "phase shares", "peak B/p"
+        "{:>8} {:>8} {:>7} {:>12} {:>10}  {:<58} {:>8} {:>8}",
+        "fluid",
+        "boundary",
+        "threads",
+        "M p-steps/s",
+        "ns/p-step",
+        "phase shares",
+        "heap B/p",
+        "peak B/p"
     );
     let mut per_step = Vec::new();
     for &size in sizes {
         for &th in threads {
-            let r = measure(size, th, 20, steps)?;
+            let mut best: Option<BenchResult> = None;
+            for _ in 0..repeat.max(1) {
+                let r = measure(size, th, 20, steps)?;
+                if best.as_ref().is_none_or(|b| r.wall < b.wall) {
+                    best = Some(r);
+                }
+            }
+            let r = best.expect("at least one run");
             let shares = r
                 .shares
                 .iter()
@@ -172,13 +191,14 @@ pub fn run(sizes: &[usize], threads: &[usize], steps: u64) -> Result<(), String>
                 .join(" ");
             let ns = 1e9 / r.particle_steps_per_second();
             println!(
-                "{:>8} {:>8} {:>7} {:>12.3} {:>10.1}  {:<58} {:>10}",
+                "{:>8} {:>8} {:>7} {:>12.3} {:>10.1}  {:<58} {:>8.0} {:>8}",
                 r.fluid,
                 r.boundary,
                 th,
                 r.particle_steps_per_second() / 1e6,
                 ns,
                 shares,
+                r.heap_bytes_per_particle,
                 r.peak_bytes_per_particle
                     .map(|b| format!("{b:.0}"))
                     .unwrap_or_else(|| "n/a".into())

@@ -18,9 +18,8 @@ pub struct FluidSet {
     pub a: Vec<Vec3>,
     /// Density rho_i, kg/m^3 (eq. 5).
     pub rho: Vec<f32>,
-    /// Pressure p_i, Pa (eq. 6).
-    pub p: Vec<f32>,
-    /// p_i / rho_i^2, the per-particle factor of eq. (7).
+    /// p_i / rho_i^2, the per-particle factor of eq. (7). The pressure p_i itself
+    /// is a function of rho_i (eq. 6, `Params::pressure`), computed where needed.
     pub p_over_rho2: Vec<f32>,
     /// Mass of every particle, kg.
     pub mass: f32,
@@ -38,7 +37,7 @@ impl FluidSet {
     /// Heap bytes held by the arrays.
     pub fn heap_bytes(&self) -> usize {
         12 * (self.x.capacity() + self.v.capacity() + self.a.capacity())
-            + 4 * (self.rho.capacity() + self.p.capacity() + self.p_over_rho2.capacity())
+            + 4 * (self.rho.capacity() + self.p_over_rho2.capacity())
     }
 }
 

@@ -19,11 +19,10 @@ pub struct Grid {
     inv_cell: Vec3,
     dims: [i32; 3],
     /// Linear cell index (x fastest) -> rank: (Morton code of (y, z), x).
-    rank: Vec<u32>,
+    /// Shared by clones (the boundary grid has the fluid grid's geometry).
+    rank: std::sync::Arc<[u32]>,
     /// For rank c, the sorted particles of the cell are `cell_start[c]..cell_start[c+1]`.
     cell_start: Vec<u32>,
-    /// Scratch for the counting sort (write cursors).
-    cursor: Vec<u32>,
 }
 
 /// Interleaves the bits of y and z into a Morton code.
@@ -40,10 +39,11 @@ fn morton2(y: u32, z: u32) -> u64 {
     spread(y) | (spread(z) << 1)
 }
 
-/// Cells are this many times narrower along x than the support radius: a run of
-/// `2 SPLIT_X + 1` cells then spans 2.5 support radii instead of 3, so a particle
-/// tests about a sixth fewer candidates, at no cost in the number of runs.
-const SPLIT_X: i32 = 2;
+/// Cells are this many times narrower along x than the support radius. With 2, a
+/// run of `2 SPLIT_X + 1` cells spans 2.5 support radii instead of 3 (a sixth
+/// fewer candidates), but it doubles the grid's memory and saved only 1.4 % of
+/// the instructions (callgrind), so the cells are cubes.
+const SPLIT_X: i32 = 1;
 
 impl Grid {
     /// A grid over `[min, max]` (plus padding) for neighbours within `cell`: cells
@@ -72,9 +72,8 @@ impl Grid {
             origin,
             inv_cell: Vec3::ONE / edge,
             dims,
-            rank,
+            rank: rank.into(),
             cell_start: vec![0; n + 1],
-            cursor: vec![0; n],
         }
     }
 
@@ -130,13 +129,17 @@ impl Grid {
         for k in 1..self.cell_start.len() {
             self.cell_start[k] += self.cell_start[k - 1];
         }
-        let cells = self.cursor.len();
-        self.cursor.copy_from_slice(&self.cell_start[..cells]);
-        for (i, &c) in cell.iter().enumerate() {
-            let slot = &mut self.cursor[c as usize];
+        // cell_start[c + 1] is now the end of cell c. Filling each cell from its end,
+        // in reverse particle order, keeps the sort stable and needs no cursor array;
+        // it leaves cell_start[c + 1] at the start of cell c, hence the shift.
+        for (i, &c) in cell.iter().enumerate().rev() {
+            let slot = &mut self.cell_start[c as usize + 1];
+            *slot -= 1;
             perm[*slot as usize] = i as u32;
-            *slot += 1;
         }
+        let cells = self.rank.len();
+        self.cell_start.copy_within(1.., 0);
+        self.cell_start[cells] = n as u32;
     }
 
     /// The index ranges of the particles in the cells around cell `c` (which must
@@ -149,7 +152,10 @@ impl Grid {
         for dz in -1..=1 {
             for dy in -1..=1 {
                 let r = self.rank[self.linear([c[0] - SPLIT_X, c[1] + dy, c[2] + dz])] as usize;
-                let (s, e) = (self.cell_start[r], self.cell_start[r + 2 * SPLIT_X as usize + 1]);
+                let (s, e) = (
+                    self.cell_start[r],
+                    self.cell_start[r + 2 * SPLIT_X as usize + 1],
+                );
                 if s < e {
                     out[n] = (s, e);
                     n += 1;

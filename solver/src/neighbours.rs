@@ -58,6 +58,7 @@ impl NeighbourLists {
                 let mut cell = [i32::MIN; 3];
                 let (mut fr, mut br) = ([(0u32, 0u32); 9], [(0u32, 0u32); 9]);
                 let (mut nf, mut nbr) = (0, 0);
+                let (mut candidates_f, mut candidates_b) = (0usize, 0usize);
                 for i in lo..hi {
                     let xi = x[i];
                     block.fluid_start.push(block.fluid.len() as u32);
@@ -71,7 +72,13 @@ impl NeighbourLists {
                         } else {
                             boundary_grid.neighbour_ranges(c, &mut br)
                         };
+                        candidates_f = fr[..nf].iter().map(|&(s, e)| (e - s) as usize).sum();
+                        candidates_b = br[..nbr].iter().map(|&(s, e)| (e - s) as usize).sum();
                     }
+                    // Grow by an eighth at a time, not by doubling: the lists are
+                    // the largest buffers, and doubling would leave a third slack.
+                    reserve_some(&mut block.fluid, candidates_f);
+                    reserve_some(&mut block.boundary, candidates_b);
                     let me = i as u32;
                     for &(s, e) in &fr[..nf] {
                         collect_within(xi, h2, x, s, e, me, &mut block.fluid);
@@ -119,6 +126,14 @@ impl NeighbourLists {
                     + b.boundary_start.capacity())
             })
             .sum()
+    }
+}
+
+/// Makes room for `more` elements, growing by at least an eighth of the length.
+#[inline(always)]
+fn reserve_some(v: &mut Vec<u32>, more: usize) {
+    if v.capacity() - v.len() < more {
+        v.reserve_exact(more.max(v.len() / 8));
     }
 }
 

@@ -166,7 +166,9 @@ impl Simulation {
         let kernel = Kernel::new(scene.physics.kernel, scene.support_radius() as f32);
         let grid = Grid::new(params.domain_min, params.domain_max, kernel.support_radius);
         let boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
-        let (x, v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
+        let (mut x, mut v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
+        x.shrink_to_fit();
+        v.shrink_to_fit();
         if x.is_empty() {
             return Err(
                 "no fluid particle is left: every fluid block lies inside or against a boundary"
@@ -179,7 +181,6 @@ impl Simulation {
             v,
             a: vec![Vec3::ZERO; n],
             rho: vec![params.rho0; n],
-            p: vec![0.0; n],
             p_over_rho2: vec![0.0; n],
             mass: lattice_mass(params.rho0, params.spacing, &kernel),
         };
@@ -297,18 +298,12 @@ impl Simulation {
         let (sum, max) = f
             .rho
             .par_chunks_mut(BLOCK)
-            .zip(f.p.par_chunks_mut(BLOCK))
             .zip(f.p_over_rho2.par_chunks_mut(BLOCK))
             .enumerate()
-            .map(|(blk, ((rho_blk, p_blk), dp_blk))| {
+            .map(|(blk, (rho_blk, dp_blk))| {
                 let base = blk * BLOCK;
                 let (mut sum, mut max) = (0.0f64, 0.0f32);
-                for (k, ((rho_i, p_i), dp_i)) in rho_blk
-                    .iter_mut()
-                    .zip(p_blk.iter_mut())
-                    .zip(dp_blk.iter_mut())
-                    .enumerate()
-                {
+                for (k, (rho_i, dp_i)) in rho_blk.iter_mut().zip(dp_blk.iter_mut()).enumerate() {
                     let i = base + k;
                     let xi = x[i];
                     let mut rho = m * w0;
@@ -319,8 +314,7 @@ impl Simulation {
                         rho += psi[b as usize] * kernel.w((xi - xb[b as usize]).length());
                     }
                     *rho_i = rho;
-                    *p_i = params.pressure(rho);
-                    *dp_i = *p_i / (rho * rho);
+                    *dp_i = params.pressure(rho) / (rho * rho);
                     let err = ((rho - params.rho0) / params.rho0).max(0.0);
                     sum += err as f64;
                     max = max.max(err);
@@ -357,7 +351,7 @@ impl Simulation {
 
     fn pressure_pass<const VISCOSITY: bool>(&mut self, visc: ViscosityTerm) {
         let f = &mut self.fluid;
-        let (x, v, rho, p, dp, m) = (&f.x, &f.v, &f.rho, &f.p, &f.p_over_rho2, f.mass);
+        let (x, v, rho, dp, m) = (&f.x, &f.v, &f.rho, &f.p_over_rho2, f.mass);
         let b = &self.boundary;
         let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
         let objects = b.objects.len().max(1);
@@ -387,7 +381,7 @@ impl Simulation {
                         }
                     }
                     let mut lap_b = Vec3::ZERO;
-                    if p[i] != 0.0 || (VISCOSITY && visc.boundary > 0.0) {
+                    if dpi != 0.0 || (VISCOSITY && visc.boundary > 0.0) {
                         for &kb in nb.boundary(i) {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
@@ -545,7 +539,7 @@ impl Simulation {
                 f.v[particle],
                 f.a[particle],
                 f.rho[particle],
-                f.p[particle],
+                self.params.pressure(f.rho[particle]),
                 self.neighbours.fluid(particle).len()
             ),
         }
@@ -559,7 +553,7 @@ impl Simulation {
             x: f.x[i].to_array(),
             v: f.v[i].to_array(),
             rho: f.rho[i],
-            p: f.p[i],
+            p: self.params.pressure(f.rho[i]),
         }));
     }
 
@@ -579,8 +573,11 @@ impl Simulation {
             + self.neighbours.heap_bytes()
             + 4 * (self.cell.capacity() + self.perm.capacity())
             + 12 * self.scratch.capacity()
-            + 18 * self.boundary.x.capacity()
-            + 8 * self.grid.cell_count() * 3
+            // boundary samples: x, n (12 each), psi (4), object (2)
+            + 30 * self.boundary.x.capacity()
+            // two grids (fluid, boundary): a shared rank and a cell start each per cell
+            + 12 * self.grid.cell_count()
+            + 24 * self.reaction_scratch.capacity()
     }
 }
 

@@ -45,7 +45,7 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
         for (i, x) in sim.fluid.x.iter().enumerate() {
             let y = x.y as f64;
             if y >= lo && y < hi {
-                sum += sim.fluid.p[i] as f64;
+                sum += sim.params.pressure(sim.fluid.rho[i]) as f64;
                 y_sum += y;
                 count += 1;
             }

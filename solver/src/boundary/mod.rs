@@ -185,6 +185,9 @@ impl BoundarySet {
             solids.push(solid);
         }
 
+        x.shrink_to_fit();
+        normal.shrink_to_fit();
+        object.shrink_to_fit();
         // Sort samples by cell once: they never move.
         let n = x.len();
         let mut cell = vec![0; n];
