@@ -173,11 +173,17 @@ pub fn run(sizes: &[usize], threads: &[usize], steps: u64, repeat: usize) -> Res
         "peak B/p"
     );
     let mut per_step = Vec::new();
+    // Only the process's first measurement sees its peak RSS rise: later ones
+    // reuse memory the allocator kept from earlier ones.
+    let mut first_peak = None;
     for &size in sizes {
         for &th in threads {
             let mut best: Option<BenchResult> = None;
             for _ in 0..repeat.max(1) {
                 let r = measure(size, th, 20, steps)?;
+                if per_step.is_empty() && best.is_none() {
+                    first_peak = Some(r.peak_bytes_per_particle);
+                }
                 if best.as_ref().is_none_or(|b| r.wall < b.wall) {
                     best = Some(r);
                 }
@@ -199,13 +205,21 @@ pub fn run(sizes: &[usize], threads: &[usize], steps: u64, repeat: usize) -> Res
                 ns,
                 shares,
                 r.heap_bytes_per_particle,
-                r.peak_bytes_per_particle
-                    .map(|b| format!("{b:.0}"))
-                    .unwrap_or_else(|| "n/a".into())
+                match (per_step.is_empty(), first_peak) {
+                    (true, Some(Some(b))) => format!("{b:.0}"),
+                    (true, _) => "n/a".to_string(),
+                    (false, _) => "-".to_string(),
+                }
             );
             per_step.push((r.fluid, th, ns));
         }
     }
+    println!(
+        "heap B/p: bytes the solver's arrays hold per fluid particle (boundary, grids and lists included);"
+    );
+    println!(
+        "peak B/p: rise of peak RSS per fluid particle, first row only (run one size per process for others)"
+    );
     for &th in threads {
         let runs: Vec<_> = per_step.iter().filter(|r| r.1 == th).collect();
         if let (Some(first), Some(last)) = (runs.first(), runs.last())
