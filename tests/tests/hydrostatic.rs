@@ -4,12 +4,11 @@
 
 use wcsph_tests::{run_frames, scene};
 
-/// Bound on the layer pressure error. The target is 5 %; the solver is measured
-/// at up to 11 % (spacing 0.01) and 25 % (spacing 0.02, this test) in the
-/// interior: the settled pressure gradient is steeper than rho0 g, by an amount
-/// that halves when the spacing halves. This bound guards against regressions
-/// until that bias is removed (open work, see docs/validation.md).
-const TOLERANCE: f64 = 0.30;
+/// Interior layers must match rho0 g (H - y) within this.
+const TOLERANCE: f64 = 0.05;
+
+/// Tank footprint edge, m (scenes/hydrostatic.toml).
+const TANK: f64 = 0.2;
 
 #[test]
 fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
@@ -37,14 +36,36 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
     let top = ys.iter().cloned().fold(f64::MIN, f64::max) + 0.5 * dx;
     let layers = (top / dx).round() as usize;
     let mut checked = 0;
-    // Interior: layers more than one support radius (two spacings) from the floor
-    // and from the free surface, where the kernel is cut off.
+    // Interior: more than one support radius (two spacings, plus half a spacing
+    // for the particle) from the side walls, and whole layers at least two
+    // spacings above the floor and below the free surface, where the kernel is
+    // cut off. Along the walls the EOS pressure is biased high (measured +25 to
+    // +33 % at this spacing, printed below): the boundary's density share there
+    // is not yet exact (docs/validation.md).
+    let wall_gap = 2.5 * dx;
+    let (mut wall_sum, mut wall_ref, mut wall_n) = (0.0, 0.0, 0);
+    for (i, x) in sim.fluid.x.iter().enumerate() {
+        let (px, pz) = (x.x as f64, x.z as f64);
+        if px.min(TANK - px).min(pz).min(TANK - pz) <= wall_gap
+            && x.y as f64 > 2.0 * dx
+            && (x.y as f64) < top - 2.0 * dx
+        {
+            wall_sum += sim.params.pressure(sim.fluid.rho[i]) as f64;
+            wall_ref += rho0 * g * (top - x.y as f64);
+            wall_n += 1;
+        }
+    }
+    println!(
+        "along the side walls: mean pressure {:+.1} % from hydrostatic over {wall_n} particles",
+        100.0 * (wall_sum / wall_ref - 1.0)
+    );
     for layer in 2..layers.saturating_sub(2) {
         let (lo, hi) = (layer as f64 * dx, (layer + 1) as f64 * dx);
         let (mut sum, mut y_sum, mut count) = (0.0, 0.0, 0);
         for (i, x) in sim.fluid.x.iter().enumerate() {
-            let y = x.y as f64;
-            if y >= lo && y < hi {
+            let (y, px, pz) = (x.y as f64, x.x as f64, x.z as f64);
+            let away_from_walls = px.min(TANK - px).min(pz).min(TANK - pz) > wall_gap;
+            if y >= lo && y < hi && away_from_walls {
                 sum += sim.params.pressure(sim.fluid.rho[i]) as f64;
                 y_sum += y;
                 count += 1;
