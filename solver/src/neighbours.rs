@@ -138,26 +138,74 @@ fn reserve_some(v: &mut Vec<u32>, more: usize) {
 }
 
 /// Appends to `out` the indices in `s..e` (except `skip`) of the points of `x`
-/// closer than sqrt(h2) to `xi`. Candidates are tested eight at a time into a bit
+/// closer than sqrt(h2) to `xi`. Candidates are tested four at a time into a bit
 /// mask and hits are read off the mask: most candidates are rejected, and this
 /// keeps the rejection free of unpredictable branches.
 #[inline(always)]
 fn collect_within(xi: Vec3, h2: f32, x: &[Vec3], s: u32, e: u32, skip: u32, out: &mut Vec<u32>) {
     let run = &x[s as usize..e as usize];
     let mut base = s;
-    for chunk in run.chunks(8) {
-        let mut mask = 0u32;
-        for (t, xj) in chunk.iter().enumerate() {
-            mask |= (((xi - *xj).length_squared() < h2) as u32) << t;
-        }
-        if skip.wrapping_sub(base) < 8 {
-            mask &= !(1 << (skip - base));
-        }
-        while mask != 0 {
-            out.push(base + mask.trailing_zeros());
-            mask &= mask - 1;
-        }
-        base += 8;
+    let mut chunks = run.chunks_exact(4);
+    for chunk in &mut chunks {
+        let mut mask = within4(xi, h2, chunk);
+        push_hits(&mut mask, base, skip, out);
+        base += 4;
+    }
+    let mut mask = 0u32;
+    for (t, xj) in chunks.remainder().iter().enumerate() {
+        mask |= (((xi - *xj).length_squared() < h2) as u32) << t;
+    }
+    push_hits(&mut mask, base, skip, out);
+}
+
+/// Bit t set when `c[t]` is closer than sqrt(h2) to `xi`: four candidates in one
+/// SSE register per coordinate (SSE2 is part of every x86_64 target).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn within4(xi: Vec3, h2: f32, c: &[Vec3]) -> u32 {
+    use std::arch::x86_64::*;
+    // SAFETY: these intrinsics need only SSE and SSE2, which every x86_64 target
+    // has; they take no pointers (the values come from a checked slice).
+    unsafe {
+        let dx = _mm_sub_ps(
+            _mm_set_ps(c[3].x, c[2].x, c[1].x, c[0].x),
+            _mm_set1_ps(xi.x),
+        );
+        let dy = _mm_sub_ps(
+            _mm_set_ps(c[3].y, c[2].y, c[1].y, c[0].y),
+            _mm_set1_ps(xi.y),
+        );
+        let dz = _mm_sub_ps(
+            _mm_set_ps(c[3].z, c[2].z, c[1].z, c[0].z),
+            _mm_set1_ps(xi.z),
+        );
+        let d2 = _mm_add_ps(
+            _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+            _mm_mul_ps(dz, dz),
+        );
+        _mm_movemask_ps(_mm_cmplt_ps(d2, _mm_set1_ps(h2))) as u32
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn within4(xi: Vec3, h2: f32, c: &[Vec3]) -> u32 {
+    let mut mask = 0u32;
+    for (t, xj) in c.iter().enumerate() {
+        mask |= (((xi - *xj).length_squared() < h2) as u32) << t;
+    }
+    mask
+}
+
+/// Appends `base + t` for every bit t of `mask`, except `skip`.
+#[inline(always)]
+fn push_hits(mask: &mut u32, base: u32, skip: u32, out: &mut Vec<u32>) {
+    if skip.wrapping_sub(base) < 4 {
+        *mask &= !(1 << (skip - base));
+    }
+    while *mask != 0 {
+        out.push(base + mask.trailing_zeros());
+        *mask &= *mask - 1;
     }
 }
 
