@@ -65,27 +65,32 @@ fn bad_scenes_and_flags_fail_with_located_messages() {
         );
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
-    let out = wcsph()
-        .args(["run", "no/such/scene.toml"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read the scene file"));
-    let out = wcsph()
-        .args(["run", "scenes/dam_break.toml", "--set", "physics.cfl"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("expected key=value"));
-    let out = wcsph()
-        .args(["run", "scenes/dam_break.toml", "--threads", "0"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "clap rejects a zero thread count"
-    );
+    for (args, expected) in [
+        (
+            &["run", "no/such/scene.toml"][..],
+            "cannot read the scene file",
+        ),
+        (
+            &["run", "scenes/dam_break.toml", "--set", "physics.cfl"][..],
+            "expected key=value",
+        ),
+        (
+            &["run", "scenes/dam_break.toml", "--threads", "0"][..],
+            "--threads",
+        ),
+    ] {
+        let out = wcsph().args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "exit code of {args:?}: {stderr}"
+        );
+        assert!(
+            stderr.contains(expected),
+            "expected `{expected}` in: {stderr}"
+        );
+    }
 }
 
 fn read_frames_csv(dir: &std::path::Path) -> Vec<(u64, f64, u64)> {
