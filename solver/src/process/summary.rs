@@ -11,6 +11,8 @@ pub struct Summary {
     pub fluid_particles: usize,
     pub boundary_particles: usize,
     pub removed_at_start: usize,
+    /// Boundary samples that fell outside the domain and were dropped.
+    pub boundary_clipped: usize,
     pub steps: u64,
     pub simulated: f64,
     pub dt_min: f32,
@@ -39,6 +41,7 @@ impl Summary {
             fluid_particles: sim.fluid.len(),
             boundary_particles: sim.boundary.len(),
             removed_at_start: sim.removed_at_start,
+            boundary_clipped: sim.boundary.dropped,
             steps: sim.step,
             simulated: sim.t,
             dt_min,
@@ -65,6 +68,13 @@ impl fmt::Display for Summary {
             "particles      {} fluid, {} boundary ({} fluid removed at start: inside or against a boundary)",
             self.fluid_particles, self.boundary_particles, self.removed_at_start
         )?;
+        if self.boundary_clipped > 0 {
+            writeln!(
+                f,
+                "               {} boundary samples outside the domain were dropped",
+                self.boundary_clipped
+            )?;
+        }
         writeln!(
             f,
             "effects        {}",
