@@ -302,3 +302,33 @@ fn frames_are_published_over_iceoryx2() {
     assert!((last.t - 0.1).abs() < 1e-9);
     assert_eq!(last.spacing, 0.01);
 }
+
+#[test]
+fn a_failing_fluid_process_is_named_with_its_error_output() {
+    // The scene validates (the mesh file exists) but the solver cannot build it.
+    let dir = temp_dir("failing-solver");
+    std::fs::write(dir.join("broken.obj"), "this is not an OBJ mesh\n").unwrap();
+    let scene = std::fs::read_to_string(root().join("scenes/dam_break.toml"))
+        .unwrap()
+        .replace(
+            "[output]",
+            "[[boundary]]\nshape = \"mesh\"\npath = \"broken.obj\"\n\n[output]",
+        );
+    let path = write_scene(&dir, &scene);
+    let out = wcsph()
+        .args(["run", path.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("the solver process exited with code 1"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("its last error output"), "{stderr}");
+    assert!(
+        stderr.contains("broken.obj"),
+        "the tail names the file: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
