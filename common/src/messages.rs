@@ -53,4 +53,16 @@ mod tests {
         assert_eq!(std::mem::size_of::<FluidParticle>(), 8 * 4);
         assert_eq!(std::mem::align_of::<FluidParticle>(), 4);
     }
+
+    #[test]
+    fn frame_header_layout_matches_the_protocol_page() {
+        // docs/protocol.md: 40 bytes, alignment 8, fields at these offsets.
+        assert_eq!(std::mem::size_of::<FrameHeader>(), 40);
+        assert_eq!(std::mem::align_of::<FrameHeader>(), 8);
+        assert_eq!(std::mem::offset_of!(FrameHeader, t), 16);
+        assert_eq!(std::mem::offset_of!(FrameHeader, count), 24);
+        assert_eq!(std::mem::offset_of!(FrameHeader, rest_density), 32);
+        assert_eq!(std::mem::offset_of!(FrameHeader, spacing), 36);
+        assert_eq!(std::mem::offset_of!(FluidParticle, rho), 24);
+    }
 }
