@@ -304,9 +304,8 @@ fn frames_are_published_over_iceoryx2() {
 }
 
 #[test]
-fn a_failing_fluid_process_is_named_with_its_error_output() {
-    // The scene validates (the mesh file exists) but the solver cannot build it.
-    let dir = temp_dir("failing-solver");
+fn a_broken_mesh_file_is_a_located_scene_error() {
+    let dir = temp_dir("broken-mesh");
     std::fs::write(dir.join("broken.obj"), "this is not an OBJ mesh\n").unwrap();
     let scene = std::fs::read_to_string(root().join("scenes/dam_break.toml"))
         .unwrap()
@@ -316,7 +315,33 @@ fn a_failing_fluid_process_is_named_with_its_error_output() {
         );
     let path = write_scene(&dir, &scene);
     let out = wcsph()
-        .args(["run", path.to_str().unwrap(), "--quiet"])
+        .args(["check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`boundary[1].path` = \"broken.obj\""),
+        "{stderr}"
+    );
+    assert!(stderr.contains("has no faces"), "{stderr}");
+}
+
+#[test]
+fn a_failing_fluid_process_is_named_with_its_error_output() {
+    // The scene is valid, but the export folder cannot be created (a file is in the way).
+    let dir = temp_dir("failing-solver");
+    let blocker = dir.join("not-a-folder");
+    std::fs::write(&blocker, "").unwrap();
+    let out = wcsph()
+        .args([
+            "run",
+            "scenes/dam_break.toml",
+            "--quiet",
+            "--set",
+            "spacing=0.01",
+        ])
+        .args(["--export", blocker.join("out").to_str().unwrap()])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -327,8 +352,8 @@ fn a_failing_fluid_process_is_named_with_its_error_output() {
     );
     assert!(stderr.contains("its last error output"), "{stderr}");
     assert!(
-        stderr.contains("broken.obj"),
-        "the tail names the file: {stderr}"
+        stderr.contains("cannot create the export folder"),
+        "the tail names the problem: {stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }

@@ -288,6 +288,8 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                         let full = scene.base_dir.join(path);
                         if !full.is_file() {
                             c.fail(item("boundary", i, "image"), format!("no such file {} (paths are relative to the scene file)", full.display()));
+                        } else if let Err(e) = check_png(&full) {
+                            c.fail(item("boundary", i, "image"), e);
                         }
                         match height {
                             None => c.fail(item("boundary", i, "height"), "an image heightfield needs `height = [low, high]` in metres"),
@@ -321,6 +323,8 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                             full.display()
                         ),
                     );
+                } else if let Err(e) = check_obj(&full) {
+                    c.fail(item("boundary", i, "path"), e);
                 }
             }
         }
@@ -331,4 +335,46 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
 /// Checks that a heightfield formula evaluates to a number at a sample point.
 pub fn check_formula(formula: &str) -> Result<(), String> {
     crate::scene::formula::eval_height(formula, 0.1, 0.2).map(|_| ())
+}
+
+/// Checks that `path` is a PNG of at least 2 x 2 pixels (the heightfield reads it).
+fn check_png(path: &std::path::Path) -> Result<(), String> {
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(|e| {
+            format!(
+                "{} is not a readable PNG: {e} (use a grayscale or RGB PNG)",
+                path.display()
+            )
+        })?;
+    let info = reader.info();
+    if info.width < 2 || info.height < 2 {
+        return Err(format!(
+            "{} is {} x {} pixels; a heightfield image needs at least 2 x 2",
+            path.display(),
+            info.width,
+            info.height
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that `path` is an OBJ file with at least one face.
+fn check_obj(path: &std::path::Path) -> Result<(), String> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj(path, &options)
+        .map_err(|e| format!("cannot read the OBJ file {}: {e}", path.display()))?;
+    if models.iter().all(|m| m.mesh.indices.is_empty()) {
+        return Err(format!(
+            "the OBJ file {} has no faces (a closed triangle mesh is expected)",
+            path.display()
+        ));
+    }
+    Ok(())
 }
