@@ -45,52 +45,39 @@ fn bad_scenes_and_flags_fail_with_located_messages() {
     ];
     for (text, expected) in cases {
         let path = write_scene(&dir, &text);
-        let out = wcsph()
-            .args(["run", path.to_str().unwrap(), "--quiet"])
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "exit code for {expected}: {stderr}"
-        );
-        assert!(
-            stderr.contains(expected),
-            "expected `{expected}` in: {stderr}"
-        );
+        let stderr = fails_as_bad_input(&["run", path.to_str().unwrap(), "--quiet"], expected);
         assert!(
             stderr.contains("scene.toml:"),
             "the message names the file and line: {stderr}"
         );
-        assert!(!stderr.contains("panicked"), "{stderr}");
     }
-    for (args, expected) in [
-        (
-            &["run", "no/such/scene.toml"][..],
-            "cannot read the scene file",
-        ),
-        (
-            &["run", "scenes/dam_break.toml", "--set", "physics.cfl"][..],
-            "expected key=value",
-        ),
-        (
-            &["run", "scenes/dam_break.toml", "--threads", "0"][..],
-            "--threads",
-        ),
-    ] {
-        let out = wcsph().args(args).output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "exit code of {args:?}: {stderr}"
-        );
-        assert!(
-            stderr.contains(expected),
-            "expected `{expected}` in: {stderr}"
-        );
-    }
+    fails_as_bad_input(&["run", "no/such/scene.toml"], "cannot read the scene file");
+    fails_as_bad_input(
+        &["run", "scenes/dam_break.toml", "--set", "physics.cfl"],
+        "expected key=value",
+    );
+    fails_as_bad_input(
+        &["run", "scenes/dam_break.toml", "--threads", "0"],
+        "--threads",
+    );
+}
+
+/// Runs `wcsph ARGS`, checks it exits with code 2 (bad input) and says
+/// `expected` without panicking; returns its error output.
+fn fails_as_bad_input(args: &[&str], expected: &str) -> String {
+    let out = wcsph().args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "exit code of {args:?}: {stderr}"
+    );
+    assert!(
+        stderr.contains(expected),
+        "expected `{expected}` in: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
 }
 
 fn read_frames_csv(dir: &std::path::Path) -> Vec<(u64, f64, u64)> {
@@ -314,17 +301,11 @@ fn a_broken_mesh_file_is_a_located_scene_error() {
             "[[boundary]]\nshape = \"mesh\"\npath = \"broken.obj\"\n\n[output]",
         );
     let path = write_scene(&dir, &scene);
-    let out = wcsph()
-        .args(["check", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let stderr = fails_as_bad_input(&["check", path.to_str().unwrap()], "has no faces");
     assert!(
         stderr.contains("`boundary[1].path` = \"broken.obj\""),
         "{stderr}"
     );
-    assert!(stderr.contains("has no faces"), "{stderr}");
 }
 
 #[test]

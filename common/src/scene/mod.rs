@@ -5,6 +5,7 @@
 //! README's scene reference; `scenes/` has examples.
 
 mod error;
+pub mod files;
 pub mod formula;
 mod load;
 mod validate;

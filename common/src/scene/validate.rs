@@ -323,7 +323,7 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                             full.display()
                         ),
                     );
-                } else if let Err(e) = check_obj(&full) {
+                } else if let Err(e) = super::files::read_obj(&full) {
                     c.fail(item("boundary", i, "path"), e);
                 }
             }
@@ -356,24 +356,6 @@ fn check_png(path: &std::path::Path) -> Result<(), String> {
             path.display(),
             info.width,
             info.height
-        ));
-    }
-    Ok(())
-}
-
-/// Checks that `path` is an OBJ file with at least one face.
-fn check_obj(path: &std::path::Path) -> Result<(), String> {
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, _) = tobj::load_obj(path, &options)
-        .map_err(|e| format!("cannot read the OBJ file {}: {e}", path.display()))?;
-    if models.iter().all(|m| m.mesh.indices.is_empty()) {
-        return Err(format!(
-            "the OBJ file {} has no faces (a closed triangle mesh is expected)",
-            path.display()
         ));
     }
     Ok(())

@@ -15,27 +15,10 @@ pub struct TriangleMesh {
 impl TriangleMesh {
     /// Loads every object of an OBJ file, triangulated, scaled then translated.
     pub fn load_obj(path: &Path, scale: f64, translate: DVec3) -> Result<Self, String> {
-        let options = tobj::LoadOptions {
-            triangulate: true,
-            single_index: true,
-            ..Default::default()
-        };
-        let (models, _) = tobj::load_obj(path, &options)
-            .map_err(|e| format!("cannot read the OBJ file {}: {e}", path.display()))?;
-        let mut triangles = Vec::new();
-        for m in &models {
-            let p = &m.mesh.positions;
-            let vertex = |i: u32| {
-                let i = i as usize * 3;
-                DVec3::new(p[i] as f64, p[i + 1] as f64, p[i + 2] as f64) * scale + translate
-            };
-            for f in m.mesh.indices.chunks_exact(3) {
-                triangles.push([vertex(f[0]), vertex(f[1]), vertex(f[2])]);
-            }
-        }
-        if triangles.is_empty() {
-            return Err(format!("the OBJ file {} has no triangles", path.display()));
-        }
+        let triangles = common::scene::files::read_obj(path)?
+            .into_iter()
+            .map(|t| t.map(|v| DVec3::from(v) * scale + translate))
+            .collect();
         Ok(Self::from_triangles(triangles))
     }
 
