@@ -35,6 +35,7 @@ impl Default for Command {
             export: Some(PathBuf::from("out")),
             common: SceneArgs::default(),
             quiet: false,
+            rigid_in_process: false,
         })
     }
 }
@@ -72,6 +73,9 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Testing: step the bodies inside the fluid process instead of a rigid process.
+    #[arg(long, hide = true)]
+    pub rigid_in_process: bool,
 }
 
 #[derive(Debug, Args)]
@@ -102,6 +106,19 @@ pub struct BenchArgs {
 pub enum Proc {
     /// The fluid process.
     Solver(SolverArgs),
+    /// The rigid-body process.
+    Rigid(RigidArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RigidArgs {
+    #[arg(long)]
+    pub scene: PathBuf,
+    #[command(flatten)]
+    pub common: SceneArgs,
+    /// iceoryx2 service prefix (`wcsph/<run id>`); default: from WCSPH_SERVICE_PREFIX.
+    #[arg(long)]
+    pub prefix: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -117,4 +134,7 @@ pub struct SolverArgs {
     pub prefix: Option<String>,
     #[arg(long)]
     pub quiet: bool,
+    /// Step the scene's bodies in this process instead of coupling to the rigid process.
+    #[arg(long)]
+    pub rigid_in_process: bool,
 }

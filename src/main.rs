@@ -1,6 +1,6 @@
 //! `wcsph`: the launcher. `wcsph run SCENE` validates the scene, starts the
-//! fluid process (and, once they exist, the rigid and renderer processes) and
-//! supervises them. Each role is this same binary started as `wcsph proc ROLE`.
+//! fluid process, the rigid process when the scene has bodies (and, once it
+//! exists, the renderer) and supervises them. Each role is this same binary started as `wcsph proc ROLE`.
 
 mod cli;
 mod roles;
@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         cli::Command::Bench(args) => roles::bench(args),
         cli::Command::Proc(p) => match p {
             cli::Proc::Solver(args) => roles::solver(args),
+            cli::Proc::Rigid(args) => roles::rigid(args),
         },
     }
 }

@@ -8,7 +8,7 @@ use common::scene::{Override, Scene, load_scene};
 use common::services::{PREFIX_ENV, ServicePrefix};
 use solver::process::{Ending, ProgressMode, RunConfig, publisher::FramePublisher, run_scene};
 
-use crate::cli::{BenchArgs, CheckArgs, SceneArgs, SolverArgs};
+use crate::cli::{BenchArgs, CheckArgs, RigidArgs, SceneArgs, SolverArgs};
 
 /// Exit code of a run stopped by Ctrl-C (128 + SIGINT).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -55,19 +55,19 @@ pub fn solver(args: SolverArgs) -> ExitCode {
             eprintln!("warning: cannot install the Ctrl-C handler: {e}");
         }
     }
-    let prefix = match args
-        .prefix
-        .clone()
-        .or_else(|| std::env::var(PREFIX_ENV).ok())
-    {
-        Some(p) => match ServicePrefix::from_env_value(&p) {
-            Ok(p) => Some(p),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(EXIT_BAD_INPUT);
-            }
-        },
-        None => None,
+    let prefix = match prefix_of(args.prefix.clone()) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let rigid = match (&prefix, args.rigid_in_process || scene.body.is_empty()) {
+        (_, true) => None,
+        (Some(p), false) => Some(p.clone()),
+        (None, false) => {
+            eprintln!(
+                "error: the scene has bodies: give the run's --prefix (or {PREFIX_ENV}) to couple to its rigid process, or --rigid-in-process"
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
     };
     let publisher = match prefix.map(|p| FramePublisher::new(&p, 1 << 16)).transpose() {
         Ok(p) => p,
@@ -85,6 +85,7 @@ pub fn solver(args: SolverArgs) -> ExitCode {
         } else {
             ProgressMode::Auto
         },
+        rigid,
     };
     match run_scene(&scene, config) {
         Ok((summary, ending)) => {
@@ -108,6 +109,48 @@ pub fn solver(args: SolverArgs) -> ExitCode {
     }
 }
 
+/// The run's service prefix from `--prefix` or the environment, if any.
+fn prefix_of(arg: Option<String>) -> Result<Option<ServicePrefix>, ExitCode> {
+    match arg.or_else(|| std::env::var(PREFIX_ENV).ok()) {
+        Some(p) => ServicePrefix::from_env_value(&p).map(Some).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_BAD_INPUT)
+        }),
+        None => Ok(None),
+    }
+}
+
+/// `wcsph proc rigid`: the rigid-body process.
+pub fn rigid(args: RigidArgs) -> ExitCode {
+    let scene = match load(&args.scene, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let prefix = match prefix_of(args.prefix.clone()) {
+        Ok(Some(p)) => p,
+        Ok(None) => {
+            eprintln!("error: the rigid process needs the run's --prefix (or {PREFIX_ENV})");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+        Err(code) => return code,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
+            eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+        }
+    }
+    match rigid::process::run(&scene, &prefix, &stop) {
+        Ok(rigid::process::Ending::Finished) => ExitCode::SUCCESS,
+        Ok(rigid::process::Ending::Stopped) => ExitCode::from(EXIT_INTERRUPTED),
+        Err(e) => {
+            eprintln!("error: {}: {e}", args.scene.display());
+            ExitCode::FAILURE
+        }
+    }
+}
+
 /// `wcsph check SCENE`.
 pub fn check(args: CheckArgs) -> ExitCode {
     let scene = match load(&args.scene, &args.common) {
@@ -123,6 +166,9 @@ pub fn check(args: CheckArgs) -> ExitCode {
     };
     println!("{}: valid", args.scene.display());
     println!("fluid particles     {}", sim.fluid.len());
+    if let Some(b) = &sim.bodies {
+        println!("bodies              {} ({})", b.len(), b.names.join(", "));
+    }
     println!("boundary particles  {}", sim.boundary.len());
     println!(
         "speed of sound      {:.3} m/s (c0_factor {} x max speed {:.3} m/s)",

@@ -10,7 +10,7 @@ use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use common::services::{PREFIX_ENV, ServicePrefix};
+use common::services::{self, PREFIX_ENV, ServicePrefix};
 
 use crate::cli::RunArgs;
 use crate::roles::{EXIT_INTERRUPTED, load};
@@ -87,10 +87,14 @@ fn signal(pid: u32, sig: i32) {
 
 pub fn run(args: RunArgs) -> ExitCode {
     let scene_path = args.scene.clone().unwrap_or_else(default_scene);
-    if let Err(code) = load(&scene_path, &args.common) {
-        return code;
-    }
+    let scene = match load(&scene_path, &args.common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    // Shared memory that crashed runs left behind would otherwise linger.
+    services::remove_dead_nodes();
     let prefix = ServicePrefix::unique();
+    let with_rigid = !scene.body.is_empty() && !args.rigid_in_process;
     let (tx, rx) = mpsc::channel();
     {
         let tx = tx.clone();
@@ -119,12 +123,37 @@ pub fn run(args: RunArgs) -> ExitCode {
     if args.quiet {
         solver_args.push("--quiet".into());
     }
+    if args.rigid_in_process {
+        solver_args.push("--rigid-in-process".into());
+    }
     let mut running = Vec::new();
     match spawn("solver", solver_args, &prefix, &tx) {
         Ok(s) => running.push(s),
         Err(e) => {
             eprintln!("error: cannot start the fluid process: {e}");
             return ExitCode::FAILURE;
+        }
+    }
+    if with_rigid {
+        let mut rigid_args = vec![
+            "proc".into(),
+            "rigid".into(),
+            "--scene".into(),
+            scene_path.display().to_string(),
+        ];
+        for s in &args.common.set {
+            rigid_args.push("--set".into());
+            rigid_args.push(s.clone());
+        }
+        match spawn("rigid", rigid_args, &prefix, &tx) {
+            Ok(s) => running.push(s),
+            Err(e) => {
+                eprintln!("error: cannot start the rigid process: {e}");
+                for p in &running {
+                    signal(p.pid, libc::SIGINT);
+                }
+                return ExitCode::FAILURE;
+            }
         }
     }
 
@@ -194,6 +223,8 @@ pub fn run(args: RunArgs) -> ExitCode {
             }
         }
     }
+    // A process that was killed leaves its shared memory; remove it now.
+    services::remove_dead_nodes();
     if let Some(msg) = failure {
         eprintln!("error: {msg}");
         return ExitCode::FAILURE;

@@ -40,8 +40,68 @@ pub struct FrameHeader {
     pub spacing: f32,
 }
 
+/// The force and torque the fluid exerts on one body during one fluid step
+/// (Akinci 2012's boundary reaction, summed over the body's samples).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("wcsph::BodyForce")]
+#[repr(C)]
+pub struct BodyForce {
+    /// Force, N.
+    pub force: [f32; 3],
+    /// Torque about the body's centre of mass, N m.
+    pub torque: [f32; 3],
+}
+
+/// User header of a force message: the payload is `count` [`BodyForce`]s, one per
+/// body in scene order, to apply during `dt` from `t`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("wcsph::ForcesHeader")]
+#[repr(C)]
+pub struct ForcesHeader {
+    /// Fluid step n these forces belong to; step 0 with `dt` = 0 asks for the initial poses.
+    pub step: u64,
+    /// Simulated time at the start of the step, s.
+    pub t: f64,
+    /// Length of the step, s.
+    pub dt: f64,
+    /// Number of bodies in the payload.
+    pub count: u64,
+}
+
+/// `ForcesHeader::step` of the message that ends a run: the rigid process exits.
+pub const FORCES_END: u64 = u64::MAX;
+
+/// The state of one body, in world coordinates.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("wcsph::BodyState")]
+#[repr(C)]
+pub struct BodyState {
+    /// Position of the body's origin (the frame its shape is given in), m.
+    pub position: [f32; 3],
+    /// Orientation as a unit quaternion (x, y, z, w).
+    pub rotation: [f32; 4],
+    /// Centre of mass, m.
+    pub com: [f32; 3],
+    /// Velocity of the centre of mass, m/s.
+    pub linvel: [f32; 3],
+    /// Angular velocity, rad/s.
+    pub angvel: [f32; 3],
+}
+
+/// User header of a pose message: the payload is `count` [`BodyState`]s, one per
+/// body in scene order, valid at the start of fluid step `step`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("wcsph::PosesHeader")]
+#[repr(C)]
+pub struct PosesHeader {
+    pub step: u64,
+    /// Simulated time, s.
+    pub t: f64,
+    pub count: u64,
+}
+
 /// Protocol version, bumped on any change to a layout or a service name.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 #[cfg(test)]
 mod tests {
@@ -64,5 +124,23 @@ mod tests {
         assert_eq!(std::mem::offset_of!(FrameHeader, rest_density), 32);
         assert_eq!(std::mem::offset_of!(FrameHeader, spacing), 36);
         assert_eq!(std::mem::offset_of!(FluidParticle, rho), 24);
+    }
+
+    #[test]
+    fn coupling_layouts_match_the_protocol_page() {
+        // docs/protocol.md: sizes, alignments and offsets of the coupling messages.
+        assert_eq!(std::mem::size_of::<BodyForce>(), 24);
+        assert_eq!(std::mem::offset_of!(BodyForce, torque), 12);
+        assert_eq!(std::mem::size_of::<ForcesHeader>(), 32);
+        assert_eq!(std::mem::offset_of!(ForcesHeader, dt), 16);
+        assert_eq!(std::mem::offset_of!(ForcesHeader, count), 24);
+        assert_eq!(std::mem::size_of::<BodyState>(), 64);
+        assert_eq!(std::mem::align_of::<BodyState>(), 4);
+        assert_eq!(std::mem::offset_of!(BodyState, rotation), 12);
+        assert_eq!(std::mem::offset_of!(BodyState, com), 28);
+        assert_eq!(std::mem::offset_of!(BodyState, linvel), 40);
+        assert_eq!(std::mem::offset_of!(BodyState, angvel), 52);
+        assert_eq!(std::mem::size_of::<PosesHeader>(), 24);
+        assert_eq!(std::mem::offset_of!(PosesHeader, count), 16);
     }
 }

@@ -3,13 +3,24 @@
 //! each other. Publisher and subscribers open services through the functions
 //! here, so that whoever comes first creates them with the settings all agree on.
 
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 
-use crate::messages::{FluidParticle, FrameHeader};
+use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
+
+use crate::messages::{
+    BodyForce, BodyState, FluidParticle, ForcesHeader, FrameHeader, PosesHeader,
+};
 
 /// The fluid-frame service as a port factory.
 pub type FluidFrames = PortFactory<ipc::Service, [FluidParticle], FrameHeader>;
+/// The coupling's force service (solver to rigid process).
+pub type BodyForces = PortFactory<ipc::Service, [BodyForce], ForcesHeader>;
+/// The coupling's pose service (rigid process to solver, renderer and others).
+pub type BodyPoses = PortFactory<ipc::Service, [BodyState], PosesHeader>;
+/// An event service that wakes the receiver of a pub-sub service.
+pub type Wakeup = EventFactory<ipc::Service>;
 
 /// A node for one process of a run. Signal handling is left to the process;
 /// iceoryx2's own log is limited to errors unless `IOX2_LOG_LEVEL` says otherwise.
@@ -19,6 +30,112 @@ pub fn node() -> Result<Node<ipc::Service>, String> {
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| format!("iceoryx2: cannot create a node: {e:?} (is /dev/shm writable?)"))
+}
+
+/// A node named after its role in the run (`<prefix>/<role>`), so that a peer can
+/// tell whether it is alive ([`node_alive`]).
+pub fn named_node(prefix: &ServicePrefix, role: &str) -> Result<Node<ipc::Service>, String> {
+    set_log_level_from_env_or(LogLevel::Error);
+    let name = prefix.node_name(role);
+    let node_name: NodeName = name
+        .as_str()
+        .try_into()
+        .map_err(|e| format!("iceoryx2: bad node name {name}: {e:?}"))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| format!("iceoryx2: cannot create a node: {e:?} (is /dev/shm writable?)"))
+}
+
+/// Whether the run's node for `role` exists and its process is alive.
+pub fn node_alive(prefix: &ServicePrefix, role: &str) -> bool {
+    set_log_level_from_env_or(LogLevel::Error);
+    let name = prefix.node_name(role);
+    let mut alive = false;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = &state
+            && view
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == name)
+        {
+            alive = true;
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    alive
+}
+
+/// Removes what nodes of crashed processes left in shared memory (any run's).
+/// Returns how many dead nodes were cleaned up.
+pub fn remove_dead_nodes() -> usize {
+    set_log_level_from_env_or(LogLevel::Error);
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+fn service_name(name: &str) -> Result<ServiceName, String> {
+    name.try_into()
+        .map_err(|e| format!("iceoryx2: bad service name {name}: {e:?}"))
+}
+
+/// Opens or creates the run's force service: one publisher (the solver), one
+/// subscriber (the rigid process), no history (forces belong to one step).
+pub fn open_body_forces(
+    node: &Node<ipc::Service>,
+    prefix: &ServicePrefix,
+) -> Result<BodyForces, String> {
+    let name = prefix.body_forces();
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<[BodyForce]>()
+        .user_header::<ForcesHeader>()
+        .max_publishers(1)
+        .max_subscribers(2)
+        .history_size(0)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
+}
+
+/// Opens or creates the run's pose service: one publisher (the rigid process),
+/// eight subscribers (the solver, renderers, tools), the latest poses kept for
+/// late subscribers.
+pub fn open_body_poses(
+    node: &Node<ipc::Service>,
+    prefix: &ServicePrefix,
+) -> Result<BodyPoses, String> {
+    let name = prefix.body_poses();
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<[BodyState]>()
+        .user_header::<PosesHeader>()
+        .max_publishers(1)
+        .max_subscribers(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
+}
+
+/// Opens or creates the event service `name` (a wake-up for a pub-sub service).
+pub fn open_wakeup(node: &Node<ipc::Service>, name: &str) -> Result<Wakeup, String> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(2)
+        .max_listeners(2)
+        .open_or_create()
+        .map_err(|e| format!("iceoryx2: cannot open the event service {name}: {e:?}"))
 }
 
 /// Opens or creates the run's fluid-frame service: at most one publisher (the
@@ -96,6 +213,34 @@ impl ServicePrefix {
     /// payload `[FluidParticle]`, user header `FrameHeader`.
     pub fn fluid_frames(&self) -> String {
         format!("{}/fluid/frames", self.0)
+    }
+
+    /// Publish-subscribe service carrying the fluid's forces on the bodies:
+    /// payload `[BodyForce]`, user header `ForcesHeader`.
+    pub fn body_forces(&self) -> String {
+        format!("{}/coupling/forces", self.0)
+    }
+
+    /// Event service notified after each force message.
+    pub fn body_forces_ready(&self) -> String {
+        format!("{}/coupling/forces/ready", self.0)
+    }
+
+    /// Publish-subscribe service carrying the bodies' states:
+    /// payload `[BodyState]`, user header `PosesHeader`.
+    pub fn body_poses(&self) -> String {
+        format!("{}/coupling/poses", self.0)
+    }
+
+    /// Event service notified after each pose message (and once when the rigid
+    /// process's ports exist).
+    pub fn body_poses_ready(&self) -> String {
+        format!("{}/coupling/poses/ready", self.0)
+    }
+
+    /// Node name of a role (`solver`, `rigid`, `renderer`) in this run.
+    pub fn node_name(&self, role: &str) -> String {
+        format!("{}/{role}", self.0)
     }
 }
 

@@ -1,6 +1,10 @@
-//! wcsph-rigid: the rapier3d rigid-body process (issue 3).
-//!
-//! It will build a rapier world from the scene's dynamic bodies, exchange
-//! boundary forces and body poses with the fluid process every step over
-//! iceoryx2, and is started by the launcher only for scenes with bodies.
-//! Until then the crate holds nothing; scenes have no dynamic bodies yet.
+//! The rigid-body side of the coupling: a rapier3d world built from the scene's
+//! bodies and static boundaries ([`world`]), the shapes of bodies as colliders and
+//! as triangle meshes ([`shapes`]), and the rigid process that steps the world in
+//! lockstep with the fluid over iceoryx2 ([`process`]).
+
+pub mod process;
+pub mod shapes;
+pub mod world;
+
+pub use world::RigidWorld;

@@ -39,6 +39,8 @@ pub fn dam_break_scene(target: usize) -> Scene {
             min: [0.0; 3],
             max: [5.0 * a, 3.0 * a, a],
         }],
+        body: Vec::new(),
+        coupling: Default::default(),
         output: Output {
             duration: 1.0,
             fps: 60.0,

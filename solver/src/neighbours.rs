@@ -31,13 +31,16 @@ pub struct NeighbourLists {
 
 impl NeighbourLists {
     /// Rebuilds the lists for sorted fluid positions `x` (grid `fluid_grid` sorted on them)
-    /// and boundary positions `xb` (grid `boundary_grid` sorted on them).
+    /// and boundary positions `xb`: the static ones first (grid `boundary_grid` sorted on
+    /// them), then, when `moving` = (grid, offset) is given, the bodies' samples from
+    /// `offset` on (the grid sorted on `xb[offset..]`).
     pub fn build(
         &mut self,
         x: &[Vec3],
         fluid_grid: &Grid,
         xb: &[Vec3],
         boundary_grid: &Grid,
+        moving: Option<(&Grid, u32)>,
         support_radius: f32,
     ) {
         let h2 = support_radius * support_radius;
@@ -56,7 +59,7 @@ impl NeighbourLists {
                 block.boundary_start.clear();
                 // Sorted particles come in runs of the same cell, which share their ranges.
                 let mut cell = [i32::MIN; 3];
-                let (mut fr, mut br) = ([(0u32, 0u32); 9], [(0u32, 0u32); 9]);
+                let (mut fr, mut br) = ([(0u32, 0u32); 9], [(0u32, 0u32); 18]);
                 let (mut nf, mut nbr) = (0, 0);
                 let (mut candidates_f, mut candidates_b) = (0usize, 0usize);
                 for i in lo..hi {
@@ -67,11 +70,19 @@ impl NeighbourLists {
                     if c != cell {
                         cell = c;
                         nf = fluid_grid.neighbour_ranges(c, &mut fr);
-                        nbr = if xb.is_empty() {
-                            0
-                        } else {
-                            boundary_grid.neighbour_ranges(c, &mut br)
-                        };
+                        nbr = 0;
+                        if !xb.is_empty() {
+                            let mut ranges = [(0u32, 0u32); 9];
+                            nbr = boundary_grid.neighbour_ranges(c, &mut ranges);
+                            br[..nbr].copy_from_slice(&ranges[..nbr]);
+                            if let Some((grid, offset)) = moving {
+                                let nm = grid.neighbour_ranges(c, &mut ranges);
+                                for (slot, &(s, e)) in br[nbr..].iter_mut().zip(&ranges[..nm]) {
+                                    *slot = (s + offset, e + offset);
+                                }
+                                nbr += nm;
+                            }
+                        }
                         candidates_f = fr[..nf].iter().map(|&(s, e)| (e - s) as usize).sum();
                         candidates_b = br[..nbr].iter().map(|&(s, e)| (e - s) as usize).sum();
                     }
@@ -252,7 +263,7 @@ mod tests {
             permute(&mut xb, &mut bscratch, &bperm);
 
             let mut lists = NeighbourLists::default();
-            lists.build(&x, &grid, &xb, &bgrid, h);
+            lists.build(&x, &grid, &xb, &bgrid, None, h);
             for i in 0..n {
                 let mut got: Vec<u32> = lists.fluid(i).to_vec();
                 got.sort_unstable();

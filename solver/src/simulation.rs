@@ -16,10 +16,12 @@ use std::time::{Duration, Instant};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-use common::messages::FluidParticle;
+use common::messages::{BodyForce, BodyState, FluidParticle, ForcesHeader};
 use common::scene::Scene;
 
 use crate::boundary::BoundarySet;
+use crate::boundary::bodies::Bodies;
+use crate::coupling::{InProcess, RigidLink};
 use crate::effects::{Effect, PairTerm, StepView, ViscosityTerm, effects_for};
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
 use crate::grid::{Grid, permute};
@@ -113,6 +115,23 @@ pub struct StepReport {
     pub clamped: usize,
 }
 
+/// Why a step failed.
+#[derive(Debug, Clone)]
+pub enum StepError {
+    BlowUp(BlowUp),
+    /// The rigid side of the coupling failed or stopped answering.
+    Coupling(String),
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::BlowUp(b) => b.fmt(f),
+            StepError::Coupling(m) => write!(f, "coupling: {m}"),
+        }
+    }
+}
+
 /// A numerical blow-up: a non-finite or runaway state.
 #[derive(Debug, Clone)]
 pub struct BlowUp {
@@ -144,11 +163,21 @@ pub struct Simulation {
     cell: Vec<u32>,
     perm: Vec<u32>,
     scratch: Vec<Vec3>,
-    /// Per block, per boundary object: force of the fluid on that object.
-    reaction_scratch: Vec<DVec3>,
+    /// Per block, per boundary object: force of the fluid on that object and its
+    /// moment about the origin.
+    reaction_scratch: Vec<[DVec3; 2]>,
     /// Force the fluid exerts on each boundary object in the last step, N
-    /// (the reaction of Akinci 2012's boundary pressure force).
+    /// (the reaction of Akinci 2012's boundary pressure and viscosity forces).
     pub boundary_force: Vec<DVec3>,
+    /// Moment of that force about the world origin, N m.
+    pub boundary_moment: Vec<DVec3>,
+    /// The dynamic bodies' samples, when the scene has bodies.
+    pub bodies: Option<Bodies>,
+    /// The rigid side of the coupling, when the scene has bodies.
+    link: Option<Box<dyn RigidLink>>,
+    /// Forces of the last step on each body, as sent.
+    pub body_forces: Vec<BodyForce>,
+    states: Vec<BodyState>,
     /// Simulated time, s.
     pub t: f64,
     /// Steps taken.
@@ -165,7 +194,12 @@ impl Simulation {
         let params = Params::from_scene(scene);
         let kernel = Kernel::new(scene.physics.kernel, scene.support_radius() as f32);
         let grid = Grid::new(params.domain_min, params.domain_max, kernel.support_radius);
-        let boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
+        let mut boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
+        let bodies = if scene.body.is_empty() {
+            None
+        } else {
+            Some(Bodies::build(scene, &kernel, &mut boundary)?)
+        };
         let (mut x, mut v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
         x.shrink_to_fit();
         v.shrink_to_fit();
@@ -204,22 +238,65 @@ impl Simulation {
             cell: vec![0; n],
             perm: vec![0; n],
             scratch: vec![Vec3::ZERO; n],
-            reaction_scratch: vec![DVec3::ZERO; n.div_ceil(BLOCK) * objects],
+            reaction_scratch: vec![[DVec3::ZERO; 2]; n.div_ceil(BLOCK) * objects],
             boundary_force: vec![DVec3::ZERO; objects],
+            boundary_moment: vec![DVec3::ZERO; objects],
+            body_forces: vec![BodyForce::default(); scene.body.len()],
+            states: Vec::with_capacity(scene.body.len()),
+            link: None,
+            bodies,
             t: 0.0,
             step: 0,
             removed_at_start,
             times,
             stats: RunStats::default(),
         };
+        if sim.bodies.is_some() {
+            // The same rapier world in this process until a process link replaces it.
+            let world = rigid::RigidWorld::new(scene)?;
+            sim.attach(Box::new(InProcess::new(world)))
+                .map_err(|e| e.to_string())?;
+        }
         // Densities and pressures of the initial state, for the first frame.
         sim.update_neighbourhood();
         sim.compute_density_pressure();
         Ok(sim)
     }
 
+    /// Couples the bodies to `link` and places them at the poses it sends for the current step.
+    pub fn attach(&mut self, mut link: Box<dyn RigidLink>) -> Result<(), StepError> {
+        let Some(bodies) = self.bodies.as_mut() else {
+            return Ok(());
+        };
+        let hello = ForcesHeader {
+            step: self.step,
+            t: self.t,
+            dt: 0.0,
+            count: bodies.len() as u64,
+        };
+        link.send(hello, &self.body_forces)
+            .map_err(StepError::Coupling)?;
+        link.receive(self.step, &mut self.states)
+            .map_err(StepError::Coupling)?;
+        bodies.place(&self.states, &mut self.boundary);
+        self.link = Some(link);
+        Ok(())
+    }
+
+    /// Tells the rigid side the run is over.
+    pub fn finish(&mut self) {
+        if let Some(link) = self.link.as_mut() {
+            link.finish();
+        }
+    }
+
+    /// How the bodies are coupled, for the summary.
+    pub fn coupling(&self) -> Option<&'static str> {
+        self.link.as_ref().map(|l| l.describe())
+    }
+
     /// One step of at most `max_dt` seconds.
-    pub fn step(&mut self, max_dt: f64) -> Result<StepReport, BlowUp> {
+    pub fn step(&mut self, max_dt: f64) -> Result<StepReport, StepError> {
         let t0 = Instant::now();
         self.update_neighbourhood();
         let t1 = Instant::now();
@@ -231,7 +308,9 @@ impl Simulation {
         let t4 = Instant::now();
         let (v_max, a_max, worst) = self.extremes();
         if !(v_max.is_finite() && a_max.is_finite()) {
-            return Err(self.blow_up(worst, "non-finite velocity or acceleration"));
+            return Err(StepError::BlowUp(
+                self.blow_up(worst, "non-finite velocity or acceleration"),
+            ));
         }
         let (mut dt, mut limit) = choose_dt(&DtInputs {
             h: self.params.spacing,
@@ -250,10 +329,14 @@ impl Simulation {
             dt = max_dt as f32;
             limit = DtLimit::Frame;
         }
+        // Coupling: the fluid's forces on the bodies during this step go out before the
+        // fluid moves, so the rigid side steps while the fluid integrates.
+        self.send_body_forces(dt)?;
         let clamped = self.integrate(dt);
         let t5 = Instant::now();
         self.t += dt as f64;
         self.step += 1;
+        self.receive_body_poses()?;
         self.times.neighbours += t1 - t0;
         self.times.density += t2 - t1;
         self.times.forces += t3 - t2;
@@ -271,6 +354,44 @@ impl Simulation {
         Ok(report)
     }
 
+    /// Sums the reactions on each body into a force and a torque about its centre of
+    /// mass, and sends them for the interval `dt`.
+    fn send_body_forces(&mut self, dt: f32) -> Result<(), StepError> {
+        let (Some(bodies), Some(link)) = (self.bodies.as_ref(), self.link.as_mut()) else {
+            return Ok(());
+        };
+        for (k, out) in self.body_forces.iter_mut().enumerate() {
+            let object = bodies.first_object + k;
+            let f = self.boundary_force[object];
+            let com = Vec3::from_array(bodies.states[k].com).as_dvec3();
+            // Moment about the origin minus com x F = torque about the centre of mass.
+            let torque = self.boundary_moment[object] - com.cross(f);
+            *out = BodyForce {
+                force: f.as_vec3().to_array(),
+                torque: torque.as_vec3().to_array(),
+            };
+        }
+        let header = ForcesHeader {
+            step: self.step,
+            t: self.t,
+            dt: dt as f64,
+            count: self.body_forces.len() as u64,
+        };
+        link.send(header, &self.body_forces)
+            .map_err(StepError::Coupling)
+    }
+
+    /// Receives the poses at the start of the new step and moves the body samples there.
+    fn receive_body_poses(&mut self) -> Result<(), StepError> {
+        let (Some(bodies), Some(link)) = (self.bodies.as_mut(), self.link.as_mut()) else {
+            return Ok(());
+        };
+        link.receive(self.step, &mut self.states)
+            .map_err(StepError::Coupling)?;
+        bodies.place(&self.states, &mut self.boundary);
+        Ok(())
+    }
+
     /// Step 1: counting sort into the grid, reorder the particle arrays along the
     /// Morton curve, rebuild the neighbour lists.
     fn update_neighbourhood(&mut self) {
@@ -278,11 +399,13 @@ impl Simulation {
             .sort(&self.fluid.x, &mut self.cell, &mut self.perm);
         permute(&mut self.fluid.x, &mut self.scratch, &self.perm);
         permute(&mut self.fluid.v, &mut self.scratch, &self.perm);
+        let b = &self.boundary;
         self.neighbours.build(
             &self.fluid.x,
             &self.grid,
-            &self.boundary.x,
-            &self.boundary.grid,
+            &b.x,
+            &b.grid,
+            b.body_grid.as_ref().map(|g| (g, b.n_static as u32)),
             self.kernel.support_radius,
         );
     }
@@ -356,12 +479,13 @@ impl Simulation {
         let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
         let objects = b.objects.len().max(1);
         self.reaction_scratch
-            .resize(f.x.len().div_ceil(BLOCK) * objects, DVec3::ZERO);
+            .resize(f.x.len().div_ceil(BLOCK) * objects, [DVec3::ZERO; 2]);
+        let moving = b.body_count > 0;
         f.a.par_chunks_mut(BLOCK)
             .zip(self.reaction_scratch.par_chunks_mut(objects))
             .enumerate()
             .for_each(|(blk, (a_blk, reaction))| {
-                reaction.fill(DVec3::ZERO);
+                reaction.fill([DVec3::ZERO; 2]);
                 let base = blk * BLOCK;
                 for (k, ai) in a_blk.iter_mut().enumerate() {
                     let i = base + k;
@@ -387,24 +511,34 @@ impl Simulation {
                             let x_ib = xi - b.x[kb];
                             let r2 = x_ib.length_squared();
                             let grad = kernel.grad_w(x_ib, r2.sqrt());
-                            let a_ib = grad * (b.psi[kb] * dpi);
-                            acc -= a_ib;
-                            reaction[b.object[kb] as usize] += (a_ib * m).as_dvec3();
+                            let mut a_ib = grad * (b.psi[kb] * dpi);
                             if VISCOSITY {
-                                lap_b += grad * (b.psi[kb] * vi.dot(x_ib) / (r2 + visc.eps_h2));
+                                // Relative to the sample's velocity (zero for static walls).
+                                let v_ib = if moving { vi - b.velocity(kb) } else { vi };
+                                let term = grad * (b.psi[kb] * v_ib.dot(x_ib) / (r2 + visc.eps_h2));
+                                lap_b += term;
+                                a_ib -= term * (visc.boundary / rho[i]);
                             }
+                            acc -= a_ib;
+                            let f_b = (a_ib * m).as_dvec3();
+                            let r = &mut reaction[b.object[kb] as usize];
+                            r[0] += f_b;
+                            r[1] += b.x[kb].as_dvec3().cross(f_b);
                         }
                     }
                     if VISCOSITY {
-                        acc += lap * visc.fluid + lap_b * (visc.boundary / rho[i]);
+                        acc += lap * visc.fluid;
                     }
                     *ai = acc + params.gravity;
                 }
             });
+        // Summed block by block in a fixed order: the result does not depend on threads.
         self.boundary_force.fill(DVec3::ZERO);
+        self.boundary_moment.fill(DVec3::ZERO);
         for chunk in self.reaction_scratch.chunks(objects) {
-            for (total, r) in self.boundary_force.iter_mut().zip(chunk) {
-                *total += *r;
+            for (k, r) in chunk.iter().enumerate().take(self.boundary_force.len()) {
+                self.boundary_force[k] += r[0];
+                self.boundary_moment[k] += r[1];
             }
         }
     }
@@ -497,7 +631,8 @@ impl Simulation {
                         let d = x_ib.dot(n);
                         if d < d_min && d > -dx && x_ib.length_squared() - d * d < dx * dx {
                             *x += n * (d_min - d);
-                            let vn = v.dot(n);
+                            // Remove the approach velocity relative to the (moving) surface.
+                            let vn = (*v - b.velocity(kb)).dot(n);
                             if vn < 0.0 {
                                 *v -= n * vn;
                             }
@@ -577,7 +712,7 @@ impl Simulation {
             + 30 * self.boundary.x.capacity()
             // two grids (fluid, boundary): a shared rank and a cell start each per cell
             + 12 * self.grid.cell_count()
-            + 24 * self.reaction_scratch.capacity()
+            + 48 * self.reaction_scratch.capacity()
     }
 }
 

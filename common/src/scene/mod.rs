@@ -42,6 +42,12 @@ pub struct Scene {
     /// Static boundaries, sampled into boundary particles.
     #[serde(default)]
     pub boundary: Vec<Boundary>,
+    /// Dynamic rigid bodies, simulated by the rigid process and coupled to the fluid.
+    #[serde(default)]
+    pub body: Vec<Body>,
+    /// How the fluid and the bodies exchange forces and poses.
+    #[serde(default)]
+    pub coupling: Coupling,
     #[serde(default)]
     pub output: Output,
     /// Folder of the scene file; relative paths (images, meshes) resolve against it.
@@ -204,6 +210,135 @@ pub enum Boundary {
 
 fn one() -> f64 {
     1.0
+}
+
+/// The shape of a rigid body, in its own frame (centred on the body's origin;
+/// capsules and cylinders have their axis along the body's y).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyShape {
+    /// `size` = full edge lengths.
+    Box,
+    /// `radius`.
+    Sphere,
+    /// `radius`, `length` of the cylindrical part.
+    Capsule,
+    /// `radius`, `length`.
+    Cylinder,
+    /// The convex hull of the OBJ file at `path`, times `scale` (the fluid sees the mesh itself).
+    Mesh,
+}
+
+/// A dynamic rigid body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    /// Name used in messages and in bodies.csv; `body[i]` when absent.
+    #[serde(default)]
+    pub name: String,
+    pub shape: BodyShape,
+    #[serde(default)]
+    pub size: Option<[f64; 3]>,
+    #[serde(default)]
+    pub radius: Option<f64>,
+    #[serde(default)]
+    pub length: Option<f64>,
+    #[serde(default)]
+    pub path: Option<PathBuf>,
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Density, kg/m^3 (give this or `mass`).
+    #[serde(default)]
+    pub density: Option<f64>,
+    /// Mass, kg (give this or `density`).
+    #[serde(default)]
+    pub mass: Option<f64>,
+    /// Initial position of the body's origin, m.
+    pub position: [f64; 3],
+    /// Initial orientation: rotations about x, then y, then z, degrees.
+    #[serde(default)]
+    pub rotation: [f64; 3],
+    /// Initial velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Initial angular velocity, rad/s.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+    /// Coulomb friction against other solids.
+    #[serde(default = "half")]
+    pub friction: f64,
+    /// Restitution against other solids.
+    #[serde(default)]
+    pub restitution: f64,
+    /// Axes along which the body may not move (`"x"`, `"y"`, `"z"`) or about which it may
+    /// not turn (`"rx"`, `"ry"`, `"rz"`), e.g. to keep a quasi-2D body in its plane.
+    #[serde(default)]
+    pub locked: Vec<String>,
+    /// A joint to the world (a hinged gate, a wheel on an axle).
+    #[serde(default)]
+    pub joint: Option<Joint>,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
+/// A joint between a body and the world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Joint {
+    /// Rotation about `axis` through `anchor` (world coordinates) only.
+    Revolute { anchor: [f64; 3], axis: [f64; 3] },
+}
+
+/// Fluid-body coupling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Coupling {
+    /// Rigid sub-steps per fluid step.
+    pub substeps: u32,
+    /// Added-mass stabilisation factor: each body carries an extra mass of this many
+    /// times the fluid mass its volume displaces, and the force that mass would feel
+    /// at the body's last acceleration, so light bodies stay calm under explicit
+    /// coupling (0 turns it off). The body's steady motion is unchanged.
+    pub added_mass: f64,
+    /// Seconds to wait for the other process each step before reporting it stopped.
+    pub timeout: f64,
+}
+
+impl Default for Coupling {
+    fn default() -> Self {
+        Self {
+            substeps: 1,
+            added_mass: 0.0,
+            timeout: 1.0,
+        }
+    }
+}
+
+impl Body {
+    /// Volume of the body's shape, m^3 (meshes: None, the rigid process computes it).
+    pub fn volume(&self) -> Option<f64> {
+        use std::f64::consts::PI;
+        let r = self.radius.unwrap_or(0.0);
+        let l = self.length.unwrap_or(0.0);
+        match self.shape {
+            BodyShape::Box => self.size.map(|s| s[0] * s[1] * s[2]),
+            BodyShape::Sphere => Some(4.0 / 3.0 * PI * r * r * r),
+            BodyShape::Capsule => Some(PI * r * r * l + 4.0 / 3.0 * PI * r * r * r),
+            BodyShape::Cylinder => Some(PI * r * r * l),
+            BodyShape::Mesh => None,
+        }
+    }
+
+    /// Name for messages: the given one, or `body[i]`.
+    pub fn label(&self, index: usize) -> String {
+        if self.name.is_empty() {
+            format!("body[{index}]")
+        } else {
+            self.name.clone()
+        }
+    }
 }
 
 /// What to run and what to write.

@@ -1,7 +1,7 @@
 //! Semantic checks of a parsed scene: every rule names what is allowed.
 
 use super::load::Seg;
-use super::{Boundary, FluidBlock, Scene, SceneErrorKind};
+use super::{Body, BodyShape, Boundary, FluidBlock, Joint, Scene, SceneErrorKind};
 
 /// A rule a scene breaks, at a key path.
 pub(crate) struct Issue {
@@ -329,7 +329,164 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
             }
         }
     }
+    for (i, body) in scene.body.iter().enumerate() {
+        check_body(&mut c, scene, i, body, domain_ok);
+    }
+    let k = &scene.coupling;
+    if k.substeps == 0 {
+        c.fail(
+            key(&["coupling", "substeps"]),
+            "must be >= 1 (rigid sub-steps per fluid step)",
+        );
+    }
+    c.non_negative(
+        key(&["coupling", "added_mass"]),
+        k.added_mass,
+        "a factor of the displaced fluid mass; 0 turns the stabilisation off",
+    );
+    c.positive(
+        key(&["coupling", "timeout"]),
+        k.timeout,
+        "seconds to wait for the other process each step",
+    );
     c.issues
+}
+
+/// Axis names a body's `locked` list may hold.
+pub const LOCKABLE_AXES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+fn check_body(c: &mut Checker, scene: &Scene, i: usize, body: &Body, domain_ok: bool) {
+    let need = |c: &mut Checker, field: &str, present: bool, what: &str| {
+        if !present {
+            c.issues.push(Issue {
+                kind: SceneErrorKind::MissingKey,
+                path: item("body", i, field),
+                message: format!("a {:?} body needs `{field}` ({what})", body.shape).to_lowercase(),
+            });
+        }
+    };
+    let mut extent = 0.0f64;
+    match body.shape {
+        BodyShape::Box => {
+            need(
+                c,
+                "size",
+                body.size.is_some(),
+                "full edge lengths [x, y, z] in metres",
+            );
+            if let Some(s) = body.size {
+                if c.finite(item("body", i, "size"), &s) && s.iter().any(|v| *v <= 0.0) {
+                    c.fail(item("body", i, "size"), "every edge length must be > 0");
+                }
+                extent = 0.5 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+            }
+        }
+        BodyShape::Sphere | BodyShape::Capsule | BodyShape::Cylinder => {
+            need(c, "radius", body.radius.is_some(), "metres");
+            if let Some(r) = body.radius {
+                c.positive(item("body", i, "radius"), r, "metres");
+                extent = r;
+            }
+            if body.shape != BodyShape::Sphere {
+                need(
+                    c,
+                    "length",
+                    body.length.is_some(),
+                    "length of the axis along the body's y, metres",
+                );
+                if let Some(l) = body.length {
+                    c.positive(item("body", i, "length"), l, "metres");
+                    extent += 0.5 * l;
+                }
+            }
+        }
+        BodyShape::Mesh => {
+            need(
+                c,
+                "path",
+                body.path.is_some(),
+                "an OBJ file, relative to the scene file",
+            );
+            c.positive(item("body", i, "scale"), body.scale, "a scale factor");
+            if let Some(path) = &body.path {
+                let full = scene.base_dir.join(path);
+                match super::files::read_obj(&full) {
+                    Err(e) => c.fail(item("body", i, "path"), e),
+                    Ok(tris) => {
+                        extent = tris
+                            .iter()
+                            .flatten()
+                            .map(|v| body.scale * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                            .fold(0.0, f64::max);
+                    }
+                }
+            }
+        }
+    }
+    if body.shape != BodyShape::Box && body.size.is_some() {
+        c.fail(
+            item("body", i, "size"),
+            format!(
+                "`size` is for box bodies; a {:?} body takes `radius`",
+                body.shape
+            )
+            .to_lowercase(),
+        );
+    }
+    match (body.density, body.mass) {
+        (Some(_), Some(_)) => c.fail(
+            item("body", i, "mass"),
+            "give `density` or `mass`, not both",
+        ),
+        (None, None) => need(c, "density", false, "kg/m^3, or give `mass` in kg"),
+        (Some(d), None) => c.positive(item("body", i, "density"), d, "kg/m^3"),
+        (None, Some(m)) => c.positive(item("body", i, "mass"), m, "kg"),
+    }
+    c.finite(item("body", i, "rotation"), &body.rotation);
+    c.finite(item("body", i, "velocity"), &body.velocity);
+    c.finite(item("body", i, "angular_velocity"), &body.angular_velocity);
+    c.non_negative(
+        item("body", i, "friction"),
+        body.friction,
+        "a Coulomb coefficient",
+    );
+    if c.finite(item("body", i, "restitution"), &[body.restitution])
+        && !(0.0..=1.0).contains(&body.restitution)
+    {
+        c.fail(item("body", i, "restitution"), "must lie in [0, 1]");
+    }
+    for axis in &body.locked {
+        if !LOCKABLE_AXES.contains(&axis.as_str()) {
+            c.fail(
+                item("body", i, "locked"),
+                format!("unknown axis `{axis}`; allowed: {LOCKABLE_AXES:?}"),
+            );
+        }
+    }
+    if let Some(Joint::Revolute { anchor, axis }) = &body.joint {
+        c.finite(
+            item("body", i, "joint"),
+            &[anchor.as_slice(), axis.as_slice()].concat(),
+        );
+        if axis.iter().all(|a| *a == 0.0) {
+            c.fail(
+                item("body", i, "joint"),
+                "the joint `axis` must not be zero",
+            );
+        }
+    }
+    if c.finite(item("body", i, "position"), &body.position) && domain_ok && extent > 0.0 {
+        // Unrotated boxes, capsules and cylinders by their box; anything else by its bounding sphere.
+        let r = body.radius.unwrap_or(0.0);
+        let half = match (body.shape, body.rotation == [0.0; 3]) {
+            (BodyShape::Box, true) => body.size.unwrap_or([0.0; 3]).map(|s| 0.5 * s),
+            (BodyShape::Capsule | BodyShape::Cylinder, true) => [r, extent, r],
+            _ => [extent; 3],
+        };
+        let lo: [f64; 3] = std::array::from_fn(|a| body.position[a] - half[a]);
+        let hi: [f64; 3] = std::array::from_fn(|a| body.position[a] + half[a]);
+        c.inside_domain(item("body", i, "position"), scene, lo, hi, "body");
+    }
 }
 
 /// Checks that a heightfield formula evaluates to a number at a sample point.

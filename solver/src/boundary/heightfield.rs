@@ -53,7 +53,7 @@ impl Heightfield {
         height: [f64; 2],
         spacing: f64,
     ) -> Result<Self, String> {
-        let image = read_gray_png(path)?;
+        let image = common::scene::files::read_gray_png(path)?;
         Self::from_fn(min, max, spacing, |x, z| {
             let u = (x - min[0]) / (max[0] - min[0]) * (image.width - 1) as f64;
             let v = (z - min[1]) / (max[1] - min[1]) * (image.height - 1) as f64;
@@ -144,74 +144,6 @@ impl Heightfield {
             }
         }
     }
-}
-
-struct GrayImage {
-    width: usize,
-    height: usize,
-    /// Values in [0, 1], row-major.
-    values: Vec<f64>,
-}
-
-impl GrayImage {
-    fn bilinear(&self, u: f64, v: f64) -> f64 {
-        let u = u.clamp(0.0, (self.width - 1) as f64);
-        let v = v.clamp(0.0, (self.height - 1) as f64);
-        let (i, k) = (u.floor() as usize, v.floor() as usize);
-        let (i1, k1) = ((i + 1).min(self.width - 1), (k + 1).min(self.height - 1));
-        let (fu, fv) = (u - i as f64, v - k as f64);
-        let at = |i: usize, k: usize| self.values[k * self.width + i];
-        let a = at(i, k) * (1.0 - fu) + at(i1, k) * fu;
-        let b = at(i, k1) * (1.0 - fu) + at(i1, k1) * fu;
-        a * (1.0 - fv) + b * fv
-    }
-}
-
-fn read_gray_png(path: &Path) -> Result<GrayImage, String> {
-    let file =
-        std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
-    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
-    decoder.set_transformations(png::Transformations::EXPAND);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| format!("{} is not a readable PNG: {e}", path.display()))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| format!("{}: the image is too large", path.display()))?;
-    let mut buf = vec![0; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| format!("{}: cannot decode the PNG: {e}", path.display()))?;
-    let (width, height) = (info.width as usize, info.height as usize);
-    if width < 2 || height < 2 {
-        return Err(format!(
-            "{}: a heightfield image needs at least 2 x 2 pixels",
-            path.display()
-        ));
-    }
-    let channels = info.color_type.samples();
-    let wide = info.bit_depth == png::BitDepth::Sixteen;
-    let sample = |idx: usize| -> f64 {
-        if wide {
-            u16::from_be_bytes([buf[2 * idx], buf[2 * idx + 1]]) as f64 / 65535.0
-        } else {
-            buf[idx] as f64 / 255.0
-        }
-    };
-    let mut values = Vec::with_capacity(width * height);
-    for p in 0..width * height {
-        let base = p * channels;
-        let v = match channels {
-            1 | 2 => sample(base),
-            _ => 0.2126 * sample(base) + 0.7152 * sample(base + 1) + 0.0722 * sample(base + 2),
-        };
-        values.push(v);
-    }
-    Ok(GrayImage {
-        width,
-        height,
-        values,
-    })
 }
 
 #[cfg(test)]

@@ -5,11 +5,12 @@
 //! summed over all boundary samples k near b, so that unevenly sampled or
 //! overlapping boundaries still contribute the density of a full fluid layer.
 
+pub mod bodies;
 pub mod heightfield;
 pub mod mesh;
 pub mod shapes;
 
-use glam::{DVec3, Vec3};
+use glam::{DQuat, DVec3, Vec3};
 use rayon::prelude::*;
 
 use common::scene::{Boundary, Scene};
@@ -40,6 +41,22 @@ pub enum Solid {
     },
     Heightfield(Heightfield),
     Mesh(TriangleMesh),
+    /// Points within `radius` of the segment from -half to +half along y (a ball when half = 0).
+    Capsule {
+        half: f64,
+        radius: f64,
+    },
+    /// A cylinder along y.
+    Cylinder {
+        half: f64,
+        radius: f64,
+    },
+    /// A solid given in a body's frame, at a pose.
+    Posed {
+        inverse_rotation: DQuat,
+        position: DVec3,
+        local: Box<Solid>,
+    },
 }
 
 impl Solid {
@@ -49,11 +66,24 @@ impl Solid {
             Solid::Box { min, max } => p.cmpgt(*min).all() && p.cmplt(*max).all(),
             Solid::Heightfield(hf) => hf.below(p),
             Solid::Mesh(m) => m.contains(p),
+            Solid::Capsule { half, radius } => {
+                let y = p.y.clamp(-half, *half);
+                (p - DVec3::Y * y).length() < *radius
+            }
+            Solid::Cylinder { half, radius } => {
+                p.y.abs() < *half && (p.x * p.x + p.z * p.z).sqrt() < *radius
+            }
+            Solid::Posed {
+                inverse_rotation,
+                position,
+                local,
+            } => local.contains(*inverse_rotation * (p - *position)),
         }
     }
 }
 
-/// All static boundary samples, sorted by grid cell.
+/// All boundary samples: the static ones (sorted by grid cell once), then those
+/// of the moving bodies (re-placed and re-sorted each step, see [`bodies`]).
 pub struct BoundarySet {
     /// Sample positions, m.
     pub x: Vec<Vec3>,
@@ -63,9 +93,18 @@ pub struct BoundarySet {
     pub psi: Vec<f32>,
     /// Index into `objects` of each sample.
     pub object: Vec<u16>,
+    /// Static boundaries, then bodies.
     pub objects: Vec<BoundaryObject>,
-    /// The grid, sorted once on `x`.
+    /// The grid of the static samples `x[..n_static]`, sorted once.
     pub grid: Grid,
+    /// Number of static samples; body samples follow them.
+    pub n_static: usize,
+    /// Velocity of body sample `n_static + k` at `v[k]`, m/s.
+    pub v: Vec<Vec3>,
+    /// The grid of the body samples `x[n_static..]`, re-sorted every step.
+    pub body_grid: Option<Grid>,
+    /// Number of bodies (the last objects).
+    pub body_count: usize,
     /// Solids, for fluid removal at start.
     pub solids: Vec<Solid>,
     /// Samples dropped because they lay outside the grid.
@@ -202,23 +241,7 @@ impl BoundarySet {
         // Akinci 2012, eq. 5: psi_b = rho0 / sum_k W_bk, scaled by the flat-wall share.
         let rho0 = scene.physics.rest_density as f32;
         let share = flat_wall_share(kernel, spacing as f32);
-        let h2 = kernel.support_radius2();
-        let psi = (0..n)
-            .into_par_iter()
-            .map(|b| {
-                let xb = x[b];
-                let mut sum = 0.0;
-                grid.for_each_neighbour_range(grid.coords(xb), |range| {
-                    for k in range {
-                        let r2 = (xb - x[k]).length_squared();
-                        if r2 < h2 {
-                            sum += kernel.w(r2.sqrt());
-                        }
-                    }
-                });
-                share * rho0 / sum
-            })
-            .collect();
+        let psi = akinci_psi(&x, &grid, kernel, share * rho0);
         Ok(Self {
             x,
             n: normal,
@@ -226,6 +249,10 @@ impl BoundarySet {
             object,
             objects,
             grid,
+            n_static: n,
+            v: Vec::new(),
+            body_grid: None,
+            body_count: 0,
             solids,
             dropped,
         })
@@ -248,13 +275,58 @@ impl BoundarySet {
                     best = best.min((p - self.x[k]).length());
                 }
             });
+        if let Some(g) = &self.body_grid {
+            g.for_each_neighbour_range(g.coords(p), |range| {
+                for k in range {
+                    best = best.min((p - self.x[self.n_static + k]).length());
+                }
+            });
+        }
         (best < support_radius).then_some(best)
+    }
+
+    /// Whether sample `k` belongs to a moving body.
+    #[inline(always)]
+    pub fn is_moving(&self, k: usize) -> bool {
+        k >= self.n_static
+    }
+
+    /// Velocity of sample `k` (zero for static samples).
+    #[inline(always)]
+    pub fn velocity(&self, k: usize) -> Vec3 {
+        if k >= self.n_static {
+            self.v[k - self.n_static]
+        } else {
+            Vec3::ZERO
+        }
     }
 
     /// Whether `p` lies inside one of the solids.
     pub fn inside_solid(&self, p: DVec3) -> bool {
         self.solids.iter().any(|s| s.contains(p))
     }
+}
+
+/// Akinci 2012, eq. 5: psi_b = scale / sum_k W_bk over the samples `x`, which are
+/// sorted into `grid` (scale = rho0 times the flat-wall share).
+pub fn akinci_psi(x: &[Vec3], grid: &Grid, kernel: &Kernel, scale: f32) -> Vec<f32> {
+    let h2 = kernel.support_radius2();
+    (0..x.len())
+        .into_par_iter()
+        .map(|b| {
+            let xb = x[b];
+            let mut sum = 0.0;
+            grid.for_each_neighbour_range(grid.coords(xb), |range| {
+                for k in range {
+                    let r2 = (xb - x[k]).length_squared();
+                    if r2 < h2 {
+                        sum += kernel.w(r2.sqrt());
+                    }
+                }
+            });
+            scale / sum
+        })
+        .collect()
 }
 
 /// The factor that makes a flat wall of one sample layer give exactly the rest

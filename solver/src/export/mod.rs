@@ -9,7 +9,7 @@ pub mod ply;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use common::messages::FluidParticle;
+use common::messages::{BodyState, FluidParticle};
 
 /// Writes `DIR/fluid_00000.ply`, ... and `DIR/frames.csv`.
 pub struct Exporter {
@@ -17,6 +17,8 @@ pub struct Exporter {
     /// (frame, t, step) of every frame written.
     frames: Vec<(u64, f64, u64)>,
     buffer: Vec<u8>,
+    /// Rows of bodies.csv so far (rewritten atomically with each frame).
+    bodies_csv: String,
 }
 
 impl Exporter {
@@ -29,6 +31,7 @@ impl Exporter {
             dir: dir.to_path_buf(),
             frames: Vec::new(),
             buffer: Vec::new(),
+            bodies_csv: String::new(),
         })
     }
 
@@ -65,6 +68,45 @@ impl Exporter {
         let index = self.dir.join("frames.csv");
         atomic::write(&index, csv.as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", index.display()))
+    }
+
+    /// Writes each body's shape once, in its own frame, as `DIR/body_<i>.ply`
+    /// (bodies.csv gives the pose that places it).
+    pub fn write_body_meshes(
+        &mut self,
+        meshes: &[(String, rigid::shapes::TriMesh)],
+    ) -> Result<(), String> {
+        for (i, (name, (v, f))) in meshes.iter().enumerate() {
+            ply::encode_mesh(
+                &mut self.buffer,
+                v,
+                f,
+                &format!("body {i} ({name}) in its own frame; pose per frame in bodies.csv"),
+            );
+            let path = self.dir.join(format!("body_{i}.ply"));
+            atomic::write(&path, &self.buffer)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        Ok(())
+    }
+
+    /// Appends the bodies' poses at `frame` to `DIR/bodies.csv`
+    /// (`frame,t,body,x,y,z,qx,qy,qz,qw`: the body frame's origin and orientation).
+    pub fn write_bodies(&mut self, frame: u64, t: f64, states: &[BodyState]) -> Result<(), String> {
+        if self.bodies_csv.is_empty() {
+            self.bodies_csv.push_str("frame,t,body,x,y,z,qx,qy,qz,qw\n");
+        }
+        for (k, s) in states.iter().enumerate() {
+            let [x, y, z] = s.position;
+            let [qx, qy, qz, qw] = s.rotation;
+            let _ = writeln!(
+                self.bodies_csv,
+                "{frame},{t:.9},{k},{x},{y},{z},{qx},{qy},{qz},{qw}"
+            );
+        }
+        let path = self.dir.join("bodies.csv");
+        atomic::write(&path, self.bodies_csv.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
     }
 
     pub fn frames_written(&self) -> usize {

@@ -25,6 +25,31 @@ pub fn encode(out: &mut Vec<u8>, particles: &[FluidParticle], comment: &str) {
     }
 }
 
+/// Encodes a triangle mesh (float32 `x y z` vertices, faces as `uchar int` lists).
+pub fn encode_mesh(out: &mut Vec<u8>, vertices: &[[f32; 3]], faces: &[[u32; 3]], comment: &str) {
+    out.clear();
+    out.extend_from_slice(b"ply\nformat binary_little_endian 1.0\n");
+    out.extend_from_slice(
+        format!(
+            "comment {comment}\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+            vertices.len(),
+            faces.len()
+        )
+        .as_bytes(),
+    );
+    for v in vertices {
+        for c in v {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for f in faces {
+        out.push(3);
+        for i in f {
+            out.extend_from_slice(&(*i as i32).to_le_bytes());
+        }
+    }
+}
+
 /// A decoded PLY file (for tests and tools that read frames back).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decoded {

@@ -11,7 +11,9 @@ use std::time::Instant;
 
 use common::messages::{FluidParticle, FrameHeader};
 use common::scene::Scene;
+use common::services::ServicePrefix;
 
+use crate::coupling::ipc::IpcLink;
 use crate::export::Exporter;
 use crate::simulation::Simulation;
 pub use progress::ProgressMode;
@@ -27,6 +29,9 @@ pub struct RunConfig<'a> {
     /// Set from another thread (Ctrl-C) to stop after the current step.
     pub stop: &'a AtomicBool,
     pub progress: ProgressMode,
+    /// Couple the scene's bodies to the rigid process of this run; `None` steps the
+    /// same rapier world inside this process.
+    pub rigid: Option<ServicePrefix>,
 }
 
 /// How a run ended.
@@ -40,8 +45,22 @@ pub enum Ending {
 pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), String> {
     let setup = Instant::now();
     let mut sim = Simulation::new(scene)?;
+    if let (Some(prefix), Some(bodies)) = (&config.rigid, &sim.bodies) {
+        let timeout = std::time::Duration::from_secs_f64(scene.coupling.timeout);
+        let link = IpcLink::connect(prefix, bodies.len(), timeout)?;
+        sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
+    }
     let setup_time = setup.elapsed();
     let mut exporter = config.export.as_deref().map(Exporter::new).transpose()?;
+    if let Some(e) = exporter.as_mut() {
+        let meshes = scene
+            .body
+            .iter()
+            .enumerate()
+            .map(|(i, b)| rigid::shapes::body_mesh(b, &scene.base_dir).map(|m| (b.label(i), m)))
+            .collect::<Result<Vec<_>, _>>()?;
+        e.write_body_meshes(&meshes)?;
+    }
     let duration = scene.output.duration;
     let frame_dt = 1.0 / scene.output.fps;
     let frames_total = (duration / frame_dt + 1e-9).floor() as u64;
@@ -52,6 +71,9 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
             sim.write_particles(particles);
             if let Some(e) = exporter.as_mut() {
                 e.write_frame(frame, sim.t, sim.step, particles)?;
+                if let Some(b) = &sim.bodies {
+                    e.write_bodies(frame, sim.t, &b.states)?;
+                }
             }
             if let Some(p) = config.publisher.as_ref() {
                 let header = FrameHeader {
@@ -76,7 +98,13 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
             break;
         }
         let next = ((frame + 1) as f64 * frame_dt).min(duration);
-        let report = sim.step(next - sim.t).map_err(|b| b.to_string())?;
+        let report = match sim.step(next - sim.t) {
+            Ok(r) => r,
+            Err(e) => {
+                progress.finish();
+                return Err(e.to_string());
+            }
+        };
         if sim.t >= next - 1e-9 * frame_dt {
             sim.t = next; // land exactly on the frame time despite rounding
             frame += 1;
@@ -85,6 +113,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         progress.update(&sim, &report, start.elapsed());
     }
     progress.finish();
+    sim.finish();
     let summary = Summary::new(
         &sim,
         start.elapsed(),

@@ -1,0 +1,165 @@
+//! The rigid process: builds the scene's rapier world and steps it in lockstep
+//! with the fluid over iceoryx2 (docs/protocol.md, "Coupling").
+//!
+//! Each turn it blocks on `<prefix>/coupling/forces/ready` (in slices of
+//! [`LIVENESS_SLICE`], checking between them that the fluid process is alive),
+//! takes the force message of step n, checks it, steps the world by its dt and
+//! publishes the poses for step n + 1 on `<prefix>/coupling/poses`, then notifies
+//! `<prefix>/coupling/poses/ready`.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+
+use common::messages::{BodyForce, BodyState, FORCES_END, ForcesHeader, PosesHeader};
+use common::scene::Scene;
+use common::services::{self, ServicePrefix};
+
+use crate::RigidWorld;
+
+/// How often the rigid process checks that the fluid process is alive while waiting.
+pub const LIVENESS_SLICE: Duration = Duration::from_millis(250);
+/// How long it waits for the fluid process to appear.
+pub const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// How the rigid process ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// The fluid process said the run is over.
+    Finished,
+    /// Stopped by a signal.
+    Stopped,
+}
+
+/// Rejects a malformed force message: wrong step or count, or non-finite values.
+pub fn check_forces(
+    h: &ForcesHeader,
+    forces: &[BodyForce],
+    expected_step: u64,
+    count: usize,
+) -> Result<(), String> {
+    if h.step != expected_step {
+        return Err(format!(
+            "malformed force message: it is for step {}, the rigid world is at step {expected_step} (out of order)",
+            h.step
+        ));
+    }
+    if h.count as usize != count || forces.len() != count {
+        return Err(format!(
+            "malformed force message: header says {} bodies, payload holds {}, the scene has {count}",
+            h.count,
+            forces.len()
+        ));
+    }
+    if !(h.dt.is_finite() && h.dt >= 0.0) {
+        return Err(format!(
+            "malformed force message for step {}: dt = {}",
+            h.step, h.dt
+        ));
+    }
+    for (k, f) in forces.iter().enumerate() {
+        if f.force.iter().chain(&f.torque).any(|v| !v.is_finite()) {
+            return Err(format!(
+                "malformed force message for step {}: body {k} has a non-finite force {f:?}",
+                h.step
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Runs the rigid side of `scene` for the run `prefix` until the fluid process
+/// ends the run, stops, or `stop` is set.
+pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<Ending, String> {
+    let mut world = RigidWorld::new(scene)?;
+    let count = world.len();
+    let node = services::named_node(prefix, "rigid")?;
+    let forces_service = services::open_body_forces(&node, prefix)?;
+    let poses_service = services::open_body_poses(&node, prefix)?;
+    let forces_wakeup = services::open_wakeup(&node, &prefix.body_forces_ready())?;
+    let poses_wakeup = services::open_wakeup(&node, &prefix.body_poses_ready())?;
+    let err =
+        |what: &str, e: &dyn std::fmt::Debug| format!("iceoryx2: cannot create the {what}: {e:?}");
+    let forces_ready = forces_wakeup
+        .listener_builder()
+        .create()
+        .map_err(|e| err("force listener", &e))?;
+    let forces = forces_service
+        .subscriber_builder()
+        .create()
+        .map_err(|e| err("force subscriber", &e))?;
+    let poses = poses_service
+        .publisher_builder()
+        .initial_max_slice_len(count.max(1))
+        .backpressure_strategy(BackpressureStrategy::DiscardData)
+        .create()
+        .map_err(|e| err("pose publisher", &e))?;
+    let poses_ready = poses_wakeup
+        .notifier_builder()
+        .create()
+        .map_err(|e| err("pose notifier", &e))?;
+    // Our ports exist: wake a solver that is already waiting for them.
+    let _ = poses_ready.notify();
+
+    let mut states: Vec<BodyState> = Vec::with_capacity(count);
+    let started = Instant::now();
+    let mut solver_seen = false;
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return Ok(Ending::Stopped);
+        }
+        let mut answered = false;
+        while let Some(sample) = forces
+            .receive()
+            .map_err(|e| format!("iceoryx2: cannot receive forces: {e:?}"))?
+        {
+            let h = *sample.user_header();
+            if h.step == FORCES_END {
+                return Ok(Ending::Finished);
+            }
+            check_forces(&h, sample.payload(), world.step, count)?;
+            world.step(sample.payload(), h.dt);
+            world.write_states(&mut states);
+            let header = PosesHeader {
+                step: world.step,
+                t: world.t,
+                count: count as u64,
+            };
+            let mut out = poses
+                .loan_slice_uninit(count)
+                .map_err(|e| format!("iceoryx2: cannot loan a pose message: {e:?}"))?;
+            *out.user_header_mut() = header;
+            out.write_from_slice(&states)
+                .send()
+                .map_err(|e| format!("iceoryx2: cannot send poses: {e:?}"))?;
+            poses_ready
+                .notify()
+                .map_err(|e| format!("iceoryx2: cannot notify the fluid process: {e:?}"))?;
+            answered = true;
+        }
+        if answered {
+            continue;
+        }
+        forces_ready
+            .timed_wait(|_| {}, LIVENESS_SLICE)
+            .map_err(|e| format!("iceoryx2: waiting for forces failed: {e:?}"))?;
+        if forces.has_samples().unwrap_or(true) {
+            continue;
+        }
+        // Nothing arrived in this slice: is the fluid process still there?
+        if services::node_alive(prefix, "solver") {
+            solver_seen = true;
+        } else if solver_seen {
+            return Err(format!(
+                "the fluid process (solver) of run {prefix} stopped at step {} (it exited or was killed)",
+                world.step
+            ));
+        } else if started.elapsed() > STARTUP_TIMEOUT {
+            return Err(format!(
+                "the fluid process (solver) of run {prefix} did not appear within {} s",
+                STARTUP_TIMEOUT.as_secs()
+            ));
+        }
+    }
+}

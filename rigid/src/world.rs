@@ -1,0 +1,290 @@
+//! The rapier3d world of a scene: its dynamic bodies, and its static boundaries
+//! as fixed colliders. State lives in rapier's sets; [`RigidWorld::step`] applies
+//! the fluid's forces for exactly one fluid step and advances the world.
+
+use rapier3d::math::{Rotation, Vector};
+use rapier3d::prelude::*;
+
+use common::messages::{BodyForce, BodyState};
+use common::scene::{Joint, Scene};
+
+use crate::shapes;
+
+/// Thickness of the fixed colliders that stand in for tank walls and planes, in spacings.
+const WALL_SPACINGS: f64 = 4.0;
+
+/// The rigid bodies of a scene, stepped in lockstep with the fluid.
+pub struct RigidWorld {
+    pub world: PhysicsWorld,
+    /// One handle per scene body, in scene order.
+    pub handles: Vec<RigidBodyHandle>,
+    /// Artificial added mass of each body, kg (0 when the stabilisation is off).
+    added_mass: Vec<f32>,
+    /// Each body's acceleration over the last step, m/s^2.
+    last_accel: Vec<Vector>,
+    substeps: u32,
+    /// Steps taken; the poses are those at the start of fluid step `step`.
+    pub step: u64,
+    /// Simulated time, s.
+    pub t: f64,
+}
+
+fn vec3(a: [f64; 3]) -> Vector {
+    Vector::new(a[0] as f32, a[1] as f32, a[2] as f32)
+}
+
+/// Orientation from rotations about x, then y, then z (degrees).
+pub fn rotation_from_degrees(r: [f64; 3]) -> Rotation {
+    let [a, b, c] = r.map(|d| d.to_radians() as f32);
+    Rotation::from_rotation_z(c) * Rotation::from_rotation_y(b) * Rotation::from_rotation_x(a)
+}
+
+fn locked_axes(names: &[String]) -> LockedAxes {
+    let mut l = LockedAxes::empty();
+    for n in names {
+        l |= match n.as_str() {
+            "x" => LockedAxes::TRANSLATION_LOCKED_X,
+            "y" => LockedAxes::TRANSLATION_LOCKED_Y,
+            "z" => LockedAxes::TRANSLATION_LOCKED_Z,
+            "rx" => LockedAxes::ROTATION_LOCKED_X,
+            "ry" => LockedAxes::ROTATION_LOCKED_Y,
+            "rz" => LockedAxes::ROTATION_LOCKED_Z,
+            _ => LockedAxes::empty(), // rejected by validation
+        };
+    }
+    l
+}
+
+impl RigidWorld {
+    /// Builds the world of a validated scene.
+    pub fn new(scene: &Scene) -> Result<Self, String> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = vec3(scene.physics.gravity);
+        for mut c in shapes::static_colliders(scene, (WALL_SPACINGS * scene.spacing) as f32)? {
+            c.set_friction(1.0);
+            c.set_restitution(0.0);
+            world.insert_collider(c, None);
+        }
+        let ground = world.insert_body(RigidBodyBuilder::fixed());
+        let rho0 = scene.physics.rest_density as f32;
+        let mut handles = Vec::new();
+        let mut added_mass = Vec::new();
+        for (i, b) in scene.body.iter().enumerate() {
+            let label = b.label(i);
+            let shape =
+                shapes::body_shape(b, &scene.base_dir).map_err(|e| format!("{label}: {e}"))?;
+            let volume = shape.mass_properties(1.0).mass();
+            // Static colliders have friction 1 and restitution 0; the Min/Max rules make
+            // the body's own coefficients the ones of its contacts with them.
+            let mut collider = ColliderBuilder::new(shape)
+                .friction(b.friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(b.restitution as f32)
+                .restitution_combine_rule(CoefficientCombineRule::Max);
+            collider = match (b.density, b.mass) {
+                (_, Some(m)) => collider.mass(m as f32),
+                (Some(d), None) => collider.density(d as f32),
+                (None, None) => return Err(format!("{label}: needs `density` or `mass`")),
+            };
+            let pose = Pose::from_parts(vec3(b.position), rotation_from_degrees(b.rotation));
+            let body = RigidBodyBuilder::dynamic()
+                .pose(pose)
+                .linvel(vec3(b.velocity))
+                .angvel(vec3(b.angular_velocity))
+                .locked_axes(locked_axes(&b.locked))
+                .can_sleep(false)
+                .ccd_enabled(true);
+            let (handle, _) = world.insert(body, collider);
+            if let Some(Joint::Revolute { anchor, axis }) = &b.joint {
+                let anchor = vec3(*anchor);
+                let joint = RevoluteJointBuilder::new(vec3(*axis).normalize())
+                    .local_anchor1(anchor)
+                    .local_anchor2(pose.inverse() * anchor);
+                world.insert_impulse_joint(ground, handle, joint);
+            }
+            handles.push(handle);
+            added_mass.push(scene.coupling.added_mass as f32 * rho0 * volume);
+        }
+        let n = handles.len();
+        Ok(Self {
+            world,
+            handles,
+            added_mass,
+            last_accel: vec![Vector::ZERO; n],
+            substeps: scene.coupling.substeps.max(1),
+            step: 0,
+            t: 0.0,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.handles.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.handles.is_empty()
+    }
+
+    /// Mass of each body, kg.
+    pub fn masses(&self) -> Vec<f32> {
+        self.handles
+            .iter()
+            .map(|h| self.world.bodies[*h].mass())
+            .collect()
+    }
+
+    /// The bodies' states, in scene order.
+    pub fn write_states(&self, out: &mut Vec<BodyState>) {
+        out.clear();
+        out.extend(self.handles.iter().map(|h| {
+            let b = &self.world.bodies[*h];
+            BodyState {
+                position: b.translation().to_array(),
+                rotation: b.rotation().to_array(),
+                com: b.center_of_mass().to_array(),
+                linvel: b.linvel().to_array(),
+                angvel: b.angvel().to_array(),
+            }
+        }));
+    }
+
+    /// Applies the fluid's `forces` (one per body) during `dt` and advances the
+    /// world by `dt` in `substeps` equal sub-steps.
+    ///
+    /// With the added-mass stabilisation on (artificial added mass, as in
+    /// partitioned fluid-structure coupling: Förster, Wall & Ramm 2007), a body of
+    /// mass m with added mass m_a moves as if its mass were m + m_a under the
+    /// force F + m_a (a_prev - g) besides its weight, i.e. rapier receives
+    /// m / (m + m_a) (F + m_a (a_prev - g)): at rest (a_prev = 0) this is exactly F
+    /// minus nothing but the added mass's weight balance, so equilibria are unchanged,
+    /// while the lag of the explicit exchange is damped.
+    pub fn step(&mut self, forces: &[BodyForce], dt: f64) {
+        if dt <= 0.0 {
+            return;
+        }
+        let g = self.world.gravity;
+        let v_before: Vec<Vector> = self
+            .handles
+            .iter()
+            .map(|h| self.world.bodies[*h].linvel())
+            .collect();
+        for (k, h) in self.handles.iter().enumerate() {
+            let f = forces.get(k).copied().unwrap_or_default();
+            let body = &mut self.world.bodies[*h];
+            let mut force = Vector::from_array(f.force);
+            let m_a = self.added_mass[k];
+            if m_a > 0.0 {
+                let m = body.mass();
+                force = (force + m_a * (self.last_accel[k] - g)) * (m / (m + m_a));
+            }
+            body.reset_forces(true);
+            body.reset_torques(true);
+            body.add_force(force, true);
+            body.add_torque(Vector::from_array(f.torque), true);
+        }
+        self.world.integration_parameters.dt = (dt / self.substeps as f64) as f32;
+        for _ in 0..self.substeps {
+            self.world.step();
+        }
+        for (k, h) in self.handles.iter().enumerate() {
+            self.last_accel[k] = (self.world.bodies[*h].linvel() - v_before[k]) / dt as f32;
+        }
+        self.step += 1;
+        self.t += dt;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(extra: &str) -> Scene {
+        let text = format!(
+            r#"
+spacing = 0.01
+[domain]
+min = [-1.0, -1.0, -1.0]
+max = [1.0, 1.0, 1.0]
+[[fluid]]
+shape = "box"
+min = [-0.9, -0.9, -0.9]
+max = [-0.8, -0.8, -0.8]
+[[body]]
+shape = "sphere"
+radius = 0.1
+density = 500.0
+position = [0.0, 0.0, 0.0]
+{extra}
+"#
+        );
+        common::scene::parse_scene(&text, std::path::Path::new("test.toml"), &[]).unwrap()
+    }
+
+    fn state(w: &RigidWorld) -> BodyState {
+        let mut s = Vec::new();
+        w.write_states(&mut s);
+        s[0]
+    }
+
+    #[test]
+    fn forces_act_for_exactly_the_fluid_step() {
+        for substeps in [1, 4] {
+            let mut w =
+                RigidWorld::new(&scene(&format!("[coupling]\nsubsteps = {substeps}"))).unwrap();
+            let m = w.masses()[0];
+            // Volume 4/3 pi r^3 times the density.
+            let expected = 500.0 * 4.0 / 3.0 * std::f32::consts::PI * 1e-3;
+            assert!(
+                (m - expected).abs() < 1e-3 * expected,
+                "mass {m} vs {expected}"
+            );
+            // A force of 2 m g upwards for dt: the net acceleration is g upwards.
+            let f = BodyForce {
+                force: [0.0, 2.0 * 9.81 * m, 0.0],
+                torque: [0.0; 3],
+            };
+            let dt = 1e-3;
+            for _ in 0..10 {
+                w.step(&[f], dt);
+            }
+            let v = state(&w).linvel[1];
+            assert!(
+                (v - 9.81 * 10.0 * dt as f32).abs() < 1e-5,
+                "after 10 steps v_y = {v}, expected {}",
+                9.81e-2
+            );
+            assert_eq!(w.step, 10);
+        }
+    }
+
+    #[test]
+    fn the_added_mass_stabilisation_keeps_equilibria() {
+        let mut w = RigidWorld::new(&scene("[coupling]\nadded_mass = 1.0")).unwrap();
+        let m = w.masses()[0];
+        let f = BodyForce {
+            force: [0.0, 9.81 * m, 0.0],
+            torque: [0.0; 3],
+        };
+        for _ in 0..100 {
+            w.step(&[f], 1e-3);
+        }
+        let s = state(&w);
+        assert!(
+            s.linvel[1].abs() < 1e-5 && s.position[1].abs() < 1e-6,
+            "{s:?}"
+        );
+        // And it slows the response to an unbalanced force: m / (m + m_a) of it.
+        let m_a = 1000.0 * 4.0 / 3.0 * std::f32::consts::PI * 1e-3;
+        let push = BodyForce {
+            force: [m, 9.81 * m, 0.0],
+            torque: [0.0; 3],
+        };
+        w.step(&[push], 1e-3);
+        let a = state(&w).linvel[0] / 1e-3;
+        let expected = m / (m + m_a);
+        assert!(
+            (a - expected).abs() < 1e-3 * expected.max(1.0),
+            "a_x = {a}, expected {expected}"
+        );
+    }
+}

@@ -1,0 +1,374 @@
+//! Two-way coupling with the real processes: bodies sink, float calmly and are
+//! carried by the water; the exchanged forces are what the bodies feel; the
+//! transport between processes changes nothing; a killed rigid process stops
+//! the run quickly and leaves no shared memory behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use wcsph_tests::{root, temp_dir, wcsph_bin};
+
+/// One body's pose at one output frame, as bodies.csv holds it.
+#[derive(Debug, Clone, Copy)]
+struct Pose {
+    t: f64,
+    x: [f64; 3],
+    q: [f64; 4],
+}
+
+fn read_bodies(dir: &Path, body: usize) -> Vec<Pose> {
+    let text = std::fs::read_to_string(dir.join("bodies.csv")).expect("bodies.csv");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("frame,t,body,x,y,z,qx,qy,qz,qw"));
+    lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .filter(|v| v[2] as usize == body)
+        .map(|v| Pose {
+            t: v[1],
+            x: [v[3], v[4], v[5]],
+            q: [v[6], v[7], v[8], v[9]],
+        })
+        .collect()
+}
+
+fn write_scene(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs `wcsph run SCENE --export DIR` (plus `extra`) and returns DIR.
+fn run(name: &str, scene: &str, extra: &[&str]) -> PathBuf {
+    let dir = temp_dir(name);
+    let path = write_scene(&dir, scene);
+    let out = dir.join("out");
+    let result = Command::new(wcsph_bin())
+        .current_dir(root())
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--export",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "wcsph run failed: {}\n{}",
+        String::from_utf8_lossy(&result.stdout),
+        String::from_utf8_lossy(&result.stderr)
+    );
+    out
+}
+
+/// A tank of still water `depth` deep, `size` = [x, z] wide, 0.01 m spacing, with `bodies`.
+fn tank(size: [f64; 2], depth: f64, duration: f64, bodies: &str) -> String {
+    let [sx, sz] = size;
+    format!(
+        r#"
+spacing = 0.01
+[domain]
+min = [-0.03, -0.03, -0.03]
+max = [{dx}, 0.33, {dz}]
+[physics]
+max_speed = 1.0
+[effects.viscosity]
+fluid = 2e-3
+boundary = 1e-3
+[[fluid]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [{sx}, {depth}, {sz}]
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [{sx}, 0.3, {sz}]
+{bodies}
+[output]
+duration = {duration}
+fps = 20
+"#,
+        dx = sx + 0.03,
+        dz = sz + 0.03,
+    )
+}
+
+#[test]
+fn a_sphere_three_times_denser_than_water_sinks_and_rests_on_the_floor() {
+    let r = 0.03;
+    let scene = tank(
+        [0.2, 0.2],
+        0.12,
+        1.2,
+        &format!(
+            "[[body]]\nshape = \"sphere\"\nradius = {r}\ndensity = 3000.0\nposition = [0.1, 0.085, 0.1]\n"
+        ),
+    );
+    let poses = read_bodies(&run("sink", &scene, &[]), 0);
+    let last = poses.last().unwrap();
+    // At rest on the floor (y = 0): its centre one radius up, within half a spacing
+    // (the fluid's samples keep no gap under a body; rapier's contact tolerance is smaller).
+    assert!(
+        (last.x[1] - r).abs() < 0.005,
+        "the sphere rests with its centre at y = {} (radius {r})",
+        last.x[1]
+    );
+    // It went down, and has stopped: the last 0.3 s move it less than a millimetre.
+    assert!(poses[poses.len() / 4].x[1] < poses[0].x[1]);
+    let settled: Vec<&Pose> = poses.iter().filter(|p| p.t >= last.t - 0.3).collect();
+    let drift = (settled[0].x[1] - last.x[1]).abs();
+    assert!(drift < 1e-3, "still moving: {drift} m in the last 0.3 s");
+    // Nothing pushes it sideways in a symmetric tank.
+    assert!(
+        (last.x[0] - 0.1).abs() < 0.005 && (last.x[2] - 0.1).abs() < 0.005,
+        "{last:?}"
+    );
+}
+
+fn light_box(density: f64, duration: f64) -> String {
+    // Bottom at the expected draft below the surface (0.12 m): the body starts near,
+    // not at, its equilibrium (the removed fluid and the rise of the level move it).
+    let draft = density / 1000.0 * 0.06;
+    tank(
+        [0.24, 0.24],
+        0.12,
+        duration,
+        &format!(
+            "[[body]]\nshape = \"box\"\nsize = [0.1, 0.06, 0.1]\ndensity = {density}\nposition = [0.12, {}, 0.12]\n",
+            0.12 - draft + 0.03
+        ),
+    )
+}
+
+#[test]
+fn a_body_a_tenth_as_dense_as_water_floats_without_jitter() {
+    // Explicit staggered coupling fails first for light bodies (added mass): the
+    // body's response to the fluid force lags and grows. Here it must stay calm.
+    let poses = read_bodies(&run("light", &light_box(100.0, 1.5), &[]), 0);
+    let settled: Vec<&Pose> = poses.iter().filter(|p| p.t >= 0.5).collect();
+    let ys: Vec<f64> = settled.iter().map(|p| p.x[1]).collect();
+    let (lo, hi) = ys
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(*y), b.max(*y)));
+    // Bound: a fifth of a spacing over a second (a jittering body moves by spacings).
+    assert!(
+        hi - lo < 0.002,
+        "the body's height varies by {} m after settling",
+        hi - lo
+    );
+    let jump = settled
+        .windows(2)
+        .map(|w| (w[1].x[1] - w[0].x[1]).abs())
+        .fold(0.0, f64::max);
+    assert!(jump < 0.001, "the body jumps {jump} m between frames");
+    // It floats: its bottom stays within a spacing of the surface, and it stays level.
+    let bottom = hi - 0.03;
+    assert!((0.11..0.14).contains(&bottom), "bottom at {bottom}");
+    let tilt = settled
+        .iter()
+        .map(|p| p.q[0].abs().max(p.q[2].abs()))
+        .fold(0.0, f64::max);
+    assert!(tilt < 0.01, "the body tilts (|q_x|, |q_z| up to {tilt})");
+}
+
+#[test]
+fn the_transport_between_processes_changes_nothing() {
+    let scene = light_box(400.0, 0.3);
+    let across = read_bodies(&run("transport-ipc", &scene, &[]), 0);
+    let inside = read_bodies(&run("transport-inproc", &scene, &["--rigid-in-process"]), 0);
+    assert_eq!(across.len(), inside.len());
+    assert!(across.len() >= 6);
+    for (a, b) in across.iter().zip(&inside) {
+        for k in 0..3 {
+            let scale = a.x[k].abs().max(1e-3);
+            assert!(
+                (a.x[k] - b.x[k]).abs() <= 1e-6 * scale,
+                "t = {}: positions differ: {:?} vs {:?}",
+                a.t,
+                a.x,
+                b.x
+            );
+        }
+        for k in 0..4 {
+            assert!(
+                (a.q[k] - b.q[k]).abs() <= 1e-6,
+                "t = {}: rotations differ",
+                a.t
+            );
+        }
+    }
+    // The body did move, so equal trajectories are not two still bodies.
+    assert!((across[0].x[1] - across.last().unwrap().x[1]).abs() > 1e-4);
+}
+
+#[test]
+fn killing_the_rigid_process_stops_the_run_within_two_seconds() {
+    let dir = temp_dir("kill-rigid");
+    let path = write_scene(&dir, &light_box(500.0, 20.0));
+    let out = dir.join("out");
+    let mut child = Command::new(wcsph_bin())
+        .current_dir(root())
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--export",
+            out.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let launcher = child.id();
+    // Wait until the run is under way (a few frames written).
+    let start = Instant::now();
+    while std::fs::read_to_string(out.join("bodies.csv")).map_or(0, |t| t.lines().count()) < 4 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let rigid = children(launcher)
+        .into_iter()
+        .find(|pid| cmdline(*pid).contains("proc\0rigid"))
+        .expect("a rigid process");
+    // SAFETY: kill(2) on a process this test's child started.
+    unsafe {
+        libc::kill(rigid as libc::pid_t, libc::SIGKILL);
+    }
+    let killed = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            killed.elapsed() < Duration::from_secs(10),
+            "the launcher did not exit"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let took = killed.elapsed();
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    assert!(
+        took < Duration::from_secs(2),
+        "the run took {took:?} to stop"
+    );
+    assert!(!status.success());
+    assert!(
+        stderr.contains("rigid"),
+        "the error names the rigid process: {stderr}"
+    );
+    // The frames written so far are intact, and no service of this run is left.
+    assert!(out.join("fluid_00002.ply").is_file());
+    let tag = format!("wcsph/run-{launcher}-");
+    let services = Path::new("/tmp/iceoryx2/services");
+    if let Ok(entries) = std::fs::read_dir(services) {
+        for e in entries.flatten() {
+            let text = std::fs::read_to_string(e.path()).unwrap_or_default();
+            assert!(
+                !text.contains(&tag),
+                "{} is left behind: {text}",
+                e.path().display()
+            );
+        }
+    }
+}
+
+fn children(pid: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(p) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let stat = std::fs::read_to_string(format!("/proc/{p}/stat")).unwrap_or_default();
+        // Field 4 (after the parenthesised name) is the parent pid.
+        if let Some(rest) = stat.rsplit_once(") ")
+            && rest.1.split(' ').nth(1).and_then(|v| v.parse::<u32>().ok()) == Some(pid)
+        {
+            out.push(p);
+        }
+    }
+    out
+}
+
+fn cmdline(pid: u32) -> String {
+    String::from_utf8_lossy(&std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default())
+        .into_owned()
+}
+
+#[test]
+fn the_momentum_a_dam_break_gives_a_free_box_is_what_the_exchanged_forces_say() {
+    // In one process (the transport is shown above to change nothing), so that the
+    // forces of every step can be summed. The box floats freely (no floor contact
+    // along x: frictionless), the surge pushes it along +x.
+    let text = r#"
+spacing = 0.01
+[domain]
+min = [-0.03, -0.03, -0.03]
+max = [0.63, 0.33, 0.09]
+[physics]
+max_speed = 2.5
+[effects.viscosity]
+fluid = 1e-3
+boundary = 1e-3
+[[fluid]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [0.15, 0.25, 0.06]
+[[fluid]]
+shape = "box"
+min = [0.15, 0.0, 0.0]
+max = [0.6, 0.05, 0.06]
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.6, 0.3, 0.06]
+[[body]]
+shape = "box"
+size = [0.06, 0.04, 0.04]
+density = 500.0
+friction = 0.0
+position = [0.3, 0.06, 0.03]
+locked = ["z", "rx", "ry"]
+"#;
+    let scene = common::scene::parse_scene(text, Path::new("dam_break_box.toml"), &[])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
+    let m = 500.0 * 0.06 * 0.04 * 0.04;
+    let v0 = sim.bodies.as_ref().unwrap().states[0].linvel[0] as f64;
+    let x0 = sim.bodies.as_ref().unwrap().states[0].position[0];
+    let mut impulse = 0.0f64;
+    let (mut peak_impulse, mut worst, mut peak_v) = (0.0f64, 0.0f64, 0.0f64);
+    while sim.t < 0.5 {
+        let report = sim.step(f64::INFINITY).unwrap_or_else(|e| panic!("{e}"));
+        impulse += sim.body_forces[0].force[0] as f64 * report.dt as f64;
+        let v = sim.bodies.as_ref().unwrap().states[0].linvel[0] as f64;
+        peak_impulse = peak_impulse.max(impulse.abs());
+        peak_v = peak_v.max(v);
+        worst = worst.max((m * (v - v0) - impulse).abs());
+    }
+    let s = sim.bodies.as_ref().unwrap().states[0];
+    // The surge carries the box along +x...
+    assert!(
+        peak_v > 0.02,
+        "the box's speed along +x peaks at {peak_v} m/s"
+    );
+    assert!(
+        s.position[0] > x0 + 0.005,
+        "the surge moved the box from {x0} to {}",
+        s.position[0]
+    );
+    // ...and at every step the box's momentum is what the forces sent to it add up to.
+    assert!(
+        worst <= 0.01 * peak_impulse,
+        "the box's momentum departs from the summed forces by up to {worst} kg m/s (peak {peak_impulse})"
+    );
+}
