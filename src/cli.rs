@@ -100,6 +100,10 @@ pub struct BenchArgs {
     /// Runs per configuration; the fastest is reported (the machine may be shared).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..))]
     pub repeat: u16,
+    /// Instead, benchmark the coupling: the dam break of about N particles with one
+    /// free box, coupled across processes and in one process, and the exchange's round trip.
+    #[arg(long, value_name = "N")]
+    pub coupling: Option<usize>,
 }
 
 #[derive(Debug, Subcommand)]

@@ -189,8 +189,55 @@ pub fn check(args: CheckArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+/// Stops the rigid process of a benchmark when dropped.
+struct RigidGuard(std::process::Child);
+
+impl Drop for RigidGuard {
+    fn drop(&mut self) {
+        // SAFETY: kill(2) on the child we started.
+        unsafe {
+            libc::kill(self.0.id() as libc::pid_t, libc::SIGINT);
+        }
+        let _ = self.0.wait();
+    }
+}
+
+fn bench_coupling(target: usize, args: &BenchArgs) -> Result<(), String> {
+    let dir = std::env::temp_dir().join(format!("wcsph-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let result = solver::coupling::bench::run(
+        target,
+        args.steps,
+        args.repeat as usize,
+        2000,
+        &dir,
+        |scene, prefix| {
+            std::process::Command::new(&exe)
+                .args(["proc", "rigid", "--scene"])
+                .arg(scene)
+                .args(["--prefix", prefix.as_str()])
+                .spawn()
+                .map(RigidGuard)
+                .map_err(|e| format!("cannot start the rigid process: {e}"))
+        },
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    print!("{}", result?);
+    Ok(())
+}
+
 /// `wcsph bench`.
 pub fn bench(args: BenchArgs) -> ExitCode {
+    if let Some(target) = args.coupling {
+        return match bench_coupling(target, &args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     match solver::bench::run(&args.sizes, &args.threads, args.steps, args.repeat as usize) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -205,3 +205,72 @@ fn shipped_scenes_are_valid() {
     }
     assert!(n >= 4, "scenes/ should ship at least four scenes");
 }
+
+#[test]
+fn bad_bodies_are_named_with_what_they_need() {
+    let body = |fields: &str| format!("{GOOD}\n[[body]]\n{fields}\n");
+    let ok = body(
+        "shape = \"box\"\nsize = [0.1, 0.1, 0.1]\ndensity = 500.0\nposition = [0.5, 0.7, 0.5]",
+    );
+    let s = parse(&ok).unwrap();
+    assert_eq!(s.body.len(), 1);
+    assert_eq!(s.body[0].friction, 0.5);
+    assert_eq!(s.coupling.substeps, 1);
+    let cases = [
+        (
+            "shape = \"box\"\ndensity = 500.0\nposition = [0.5, 0.7, 0.5]",
+            "body[0].size",
+            "a box body needs `size`",
+        ),
+        (
+            "shape = \"sphere\"\nradius = 0.1\nposition = [0.5, 0.7, 0.5]",
+            "body[0].density",
+            "give `mass`",
+        ),
+        (
+            "shape = \"sphere\"\nradius = 0.1\ndensity = 1.0\nmass = 1.0\nposition = [0.5, 0.7, 0.5]",
+            "body[0].mass",
+            "not both",
+        ),
+        (
+            "shape = \"sphere\"\nradius = 0.1\ndensity = 1.0\nposition = [0.5, 0.95, 0.5]",
+            "body[0].position",
+            "leaves the domain",
+        ),
+        (
+            "shape = \"sphere\"\nradius = 0.1\ndensity = 1.0\nposition = [0.5, 0.5, 0.5]\nlocked = [\"q\"]",
+            "body[0].locked",
+            "unknown axis `q`",
+        ),
+        (
+            "shape = \"box\"\nsize = [0.1, 0.1, 0.1]\ndensity = 1.0\nposition = [0.5, 0.5, 0.5]\nlocked = [\"z\"]\njoint = { type = \"revolute\", anchor = [0.5, 0.6, 0.5], axis = [0.0, 0.0, 1.0] }",
+            "body[0].locked",
+            "no `locked` axes",
+        ),
+        (
+            "shape = \"cylinder\"\nradius = 0.1\ndensity = 1.0\nposition = [0.5, 0.5, 0.5]",
+            "body[0].length",
+            "needs `length`",
+        ),
+        (
+            "shape = \"mesh\"\npath = \"none.obj\"\ndensity = 1.0\nposition = [0.5, 0.5, 0.5]",
+            "body[0].path",
+            "cannot read the OBJ file",
+        ),
+    ];
+    for (fields, key, message) in cases {
+        let e = error(&body(fields));
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.to_string().contains(message), "{e}");
+        assert!(e.line.is_some(), "the error is located: {e}");
+    }
+    let e = error(&body(
+        "shape = \"cube\"\nsize = [0.1, 0.1, 0.1]\ndensity = 1.0\nposition = [0.5, 0.5, 0.5]",
+    ));
+    assert!(
+        e.to_string().contains("allowed: box, sphere"),
+        "the shapes are listed: {e}"
+    );
+    let e = error(&format!("{ok}\n[coupling]\nsubsteps = 0\n"));
+    assert_eq!(e.key, "coupling.substeps", "{e}");
+}

@@ -463,6 +463,12 @@ fn check_body(c: &mut Checker, scene: &Scene, i: usize, body: &Body, domain_ok: 
             );
         }
     }
+    if body.joint.is_some() && !body.locked.is_empty() {
+        c.fail(
+            item("body", i, "locked"),
+            "a body with a `joint` takes no `locked` axes: the joint already constrains its motion (and rapier cannot solve both)",
+        );
+    }
     if let Some(Joint::Revolute { anchor, axis }) = &body.joint {
         c.finite(
             item("body", i, "joint"),

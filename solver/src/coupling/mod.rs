@@ -4,6 +4,7 @@
 //! other side is a [`RigidLink`]: the rigid process over iceoryx2 ([`ipc`]), or the
 //! same rapier world inside this process ([`InProcess`], a test and fallback path).
 
+pub mod bench;
 pub mod ipc;
 
 use common::messages::{BodyForce, BodyState, ForcesHeader};
