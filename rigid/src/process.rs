@@ -10,6 +10,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 
 use common::messages::{BodyForce, BodyState, FORCES_END, ForcesHeader, PosesHeader};
@@ -105,10 +106,16 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
     let mut states: Vec<BodyState> = Vec::with_capacity(count);
     let started = Instant::now();
     let mut solver_seen = false;
-    loop {
+    // Ctrl-C reaches every process of the run: the rigid process keeps answering
+    // until the fluid process, stopping after its current step, ends the run.
+    let ending = |stop: &AtomicBool| {
         if stop.load(Ordering::Relaxed) {
-            return Ok(Ending::Stopped);
+            Ending::Stopped
+        } else {
+            Ending::Finished
         }
+    };
+    loop {
         let mut answered = false;
         while let Some(sample) = forces
             .receive()
@@ -116,7 +123,7 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
         {
             let h = *sample.user_header();
             if h.step == FORCES_END {
-                return Ok(Ending::Finished);
+                return Ok(ending(stop));
             }
             check_forces(&h, sample.payload(), world.step, count)?;
             world.step(sample.payload(), h.dt);
@@ -141,15 +148,18 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
         if answered {
             continue;
         }
-        forces_ready
-            .timed_wait(|_| {}, LIVENESS_SLICE)
-            .map_err(|e| format!("iceoryx2: waiting for forces failed: {e:?}"))?;
+        match forces_ready.timed_wait(|_| {}, LIVENESS_SLICE) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+            Err(e) => return Err(format!("iceoryx2: waiting for forces failed: {e:?}")),
+        }
         if forces.has_samples().unwrap_or(true) {
             continue;
         }
         // Nothing arrived in this slice: is the fluid process still there?
         if services::node_alive(prefix, "solver") {
             solver_seen = true;
+        } else if solver_seen && stop.load(Ordering::Relaxed) {
+            return Ok(Ending::Stopped);
         } else if solver_seen {
             return Err(format!(
                 "the fluid process (solver) of run {prefix} stopped at step {} (it exited or was killed)",
@@ -161,5 +171,36 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
                 STARTUP_TIMEOUT.as_secs()
             ));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn malformed_force_messages_are_rejected_with_the_reason() {
+        let good = ForcesHeader {
+            step: 3,
+            t: 0.1,
+            dt: 1e-4,
+            count: 1,
+        };
+        let f = [BodyForce::default()];
+        assert!(check_forces(&good, &f, 3, 1).is_ok());
+        let e = check_forces(&good, &f, 4, 1).unwrap_err();
+        assert!(e.contains("out of order"), "{e}");
+        let e = check_forces(&ForcesHeader { count: 2, ..good }, &f, 3, 1).unwrap_err();
+        assert!(e.contains("header says 2 bodies"), "{e}");
+        let e = check_forces(&good, &f, 3, 2).unwrap_err();
+        assert!(e.contains("the scene has 2"), "{e}");
+        let e = check_forces(&ForcesHeader { dt: -1.0, ..good }, &f, 3, 1).unwrap_err();
+        assert!(e.contains("dt = -1"), "{e}");
+        let nan = [BodyForce {
+            force: [f32::NAN, 0.0, 0.0],
+            torque: [0.0; 3],
+        }];
+        let e = check_forces(&good, &nan, 3, 1).unwrap_err();
+        assert!(e.contains("non-finite force"), "{e}");
     }
 }

@@ -372,3 +372,61 @@ locked = ["z", "rx", "ry"]
         "the box's momentum departs from the summed forces by up to {worst} kg m/s (peak {peak_impulse})"
     );
 }
+
+#[test]
+fn ctrl_c_stops_a_coupled_run_cleanly() {
+    let dir = temp_dir("ctrl-c-coupled");
+    let path = write_scene(&dir, &light_box(500.0, 20.0));
+    let out = dir.join("out");
+    let mut child = Command::new(wcsph_bin())
+        .current_dir(root())
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--export",
+            out.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::read_to_string(out.join("bodies.csv")).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let roles = children(child.id());
+    assert_eq!(
+        roles.len(),
+        2,
+        "the launcher runs the solver and the rigid process"
+    );
+    // SAFETY: kill(2) on the child we started.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+    let status = child.wait().unwrap();
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    assert_eq!(status.code(), Some(130), "stopped by Ctrl-C: {stderr}");
+    assert!(
+        !stderr.contains("error"),
+        "a clean stop reports no error: {stderr}"
+    );
+    for pid in roles {
+        assert!(
+            !Path::new(&format!("/proc/{pid}")).exists() || cmdline(pid).is_empty(),
+            "process {pid} is still running"
+        );
+    }
+    // Every pose row written belongs to a complete frame.
+    let frames = std::fs::read_to_string(out.join("frames.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(read_bodies(&out, 0).len(), frames);
+}

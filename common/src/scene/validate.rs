@@ -485,7 +485,16 @@ fn check_body(c: &mut Checker, scene: &Scene, i: usize, body: &Body, domain_ok: 
         // Unrotated boxes, capsules and cylinders by their box; anything else by its bounding sphere.
         let r = body.radius.unwrap_or(0.0);
         let half = match (body.shape, body.rotation == [0.0; 3]) {
-            (BodyShape::Box, true) => body.size.unwrap_or([0.0; 3]).map(|s| 0.5 * s),
+            (BodyShape::Box, _) => {
+                // The rotated box's bounding box: |R| times the half edges.
+                let h = body.size.unwrap_or([0.0; 3]).map(|s| 0.5 * s);
+                let r = glam::DQuat::from_rotation_z(body.rotation[2].to_radians())
+                    * glam::DQuat::from_rotation_y(body.rotation[1].to_radians())
+                    * glam::DQuat::from_rotation_x(body.rotation[0].to_radians());
+                let m = glam::DMat3::from_quat(r);
+                let abs = glam::DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+                (abs * glam::DVec3::from(h)).to_array()
+            }
             (BodyShape::Capsule | BodyShape::Cylinder, true) => [r, extent, r],
             _ => [extent; 3],
         };

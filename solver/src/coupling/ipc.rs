@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -93,9 +93,14 @@ impl IpcLink {
                     rigid_status(prefix)
                 ));
             }
-            poses_ready
-                .timed_wait(|_| {}, left.min(Duration::from_millis(500)))
-                .map_err(|e| format!("iceoryx2: waiting for the rigid process failed: {e:?}"))?;
+            match poses_ready.timed_wait(|_| {}, left.min(Duration::from_millis(500))) {
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => {
+                    return Err(format!(
+                        "iceoryx2: waiting for the rigid process failed: {e:?}"
+                    ));
+                }
+            }
         }
         Ok(Self {
             prefix: prefix.clone(),
@@ -155,9 +160,11 @@ impl RigidLink for IpcLink {
                     rigid_status(&self.prefix)
                 ));
             }
-            self.poses_ready
-                .timed_wait(|_| {}, left)
-                .map_err(|e| format!("iceoryx2: waiting for poses failed: {e:?}"))?;
+            match self.poses_ready.timed_wait(|_| {}, left) {
+                // A signal (Ctrl-C) interrupts the wait: the run loop handles it after the step.
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => return Err(format!("iceoryx2: waiting for poses failed: {e:?}")),
+            }
         }
     }
 
@@ -216,4 +223,39 @@ pub fn check_poses(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn malformed_pose_messages_are_rejected_with_the_reason() {
+        let h = PosesHeader {
+            step: 5,
+            t: 0.2,
+            count: 1,
+        };
+        let ok = BodyState {
+            rotation: [0.0, 0.0, 0.0, 1.0],
+            ..Default::default()
+        };
+        assert!(check_poses(&h, &[ok], 5, 1).is_ok());
+        let e = check_poses(&h, &[ok], 6, 1).unwrap_err();
+        assert!(e.contains("out of order"), "{e}");
+        let e = check_poses(&PosesHeader { count: 3, ..h }, &[ok], 5, 1).unwrap_err();
+        assert!(e.contains("header says 3 bodies"), "{e}");
+        let nan = BodyState {
+            position: [0.0, f32::NAN, 0.0],
+            ..ok
+        };
+        let e = check_poses(&h, &[nan], 5, 1).unwrap_err();
+        assert!(e.contains("non-finite"), "{e}");
+        let skew = BodyState {
+            rotation: [0.0, 0.0, 0.5, 0.5],
+            ..ok
+        };
+        let e = check_poses(&h, &[skew], 5, 1).unwrap_err();
+        assert!(e.contains("not a unit quaternion"), "{e}");
+    }
 }
