@@ -100,6 +100,9 @@ pub struct BenchArgs {
     /// Runs per configuration; the fastest is reported (the machine may be shared).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..))]
     pub repeat: u16,
+    /// Boundary pressure treatment of the dam break: `extrapolated` (default) or `akinci`.
+    #[arg(long, default_value = "extrapolated", value_parser = ["extrapolated", "akinci"])]
+    pub boundary_pressure: String,
     /// Instead, benchmark the coupling: the dam break of about N particles with one
     /// free box, coupled across processes and in one process, and the exchange's round trip.
     #[arg(long, value_name = "N")]

@@ -238,7 +238,18 @@ pub fn bench(args: BenchArgs) -> ExitCode {
             }
         };
     }
-    match solver::bench::run(&args.sizes, &args.threads, args.steps, args.repeat as usize) {
+    let boundary_pressure = if args.boundary_pressure == "akinci" {
+        common::scene::BoundaryPressure::Akinci
+    } else {
+        common::scene::BoundaryPressure::Extrapolated
+    };
+    match solver::bench::run(
+        &args.sizes,
+        &args.threads,
+        args.steps,
+        args.repeat as usize,
+        boundary_pressure,
+    ) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

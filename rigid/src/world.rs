@@ -287,4 +287,76 @@ position = [0.0, 0.0, 0.0]
             "a_x = {a}, expected {expected}"
         );
     }
+
+    #[test]
+    fn mesh_bodies_weigh_their_hull_and_given_masses_are_kept() {
+        let dir = std::env::temp_dir().join(format!("wcsph-rigid-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A unit cube, scaled to 0.2 m: volume 0.008 m^3.
+        let mut obj = String::new();
+        for z in [0.0, 1.0] {
+            for y in [0.0, 1.0] {
+                for x in [0.0, 1.0] {
+                    obj.push_str(&format!("v {x} {y} {z}\n"));
+                }
+            }
+        }
+        for f in [
+            [1, 3, 4],
+            [1, 4, 2],
+            [5, 6, 8],
+            [5, 8, 7],
+            [1, 2, 6],
+            [1, 6, 5],
+            [3, 7, 8],
+            [3, 8, 4],
+            [1, 5, 7],
+            [1, 7, 3],
+            [2, 4, 8],
+            [2, 8, 6],
+        ] {
+            obj.push_str(&format!("f {} {} {}\n", f[0], f[1], f[2]));
+        }
+        std::fs::write(dir.join("cube.obj"), obj).unwrap();
+        let mut sc = scene("");
+        sc.base_dir = dir.clone();
+        sc.body[0].shape = common::scene::BodyShape::Mesh;
+        sc.body[0].radius = None;
+        sc.body[0].path = Some("cube.obj".into());
+        sc.body[0].scale = 0.2;
+        let w = RigidWorld::new(&sc).unwrap();
+        let m = w.masses()[0];
+        assert!((m - 500.0 * 0.008).abs() < 1e-4, "hull mass {m}");
+        // Its centre of mass is the cube's centre, 0.1 m from the mesh origin on each axis.
+        let s = state(&w);
+        assert!(s.com.iter().all(|c| (c - 0.1).abs() < 1e-5), "{s:?}");
+        let mut sc = scene("");
+        sc.body[0].density = None;
+        sc.body[0].mass = Some(2.5);
+        assert!((RigidWorld::new(&sc).unwrap().masses()[0] - 2.5).abs() < 1e-6);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_body_on_a_revolute_joint_swings_about_its_anchor() {
+        // A pendulum: the sphere hangs 0.3 m from an anchor, released sideways.
+        let mut w = RigidWorld::new(&scene(
+            "joint = { type = \"revolute\", anchor = [0.3, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }",
+        ))
+        .unwrap();
+        let mut lowest = f32::MAX;
+        for _ in 0..2000 {
+            w.step(&[BodyForce::default()], 1e-3);
+            let s = state(&w);
+            let r = ((s.position[0] - 0.3).powi(2) + s.position[1].powi(2)).sqrt();
+            assert!((r - 0.3).abs() < 2e-3, "the body left its circle: r = {r}");
+            assert!(
+                s.position[2].abs() < 1e-4,
+                "the body left the joint's plane"
+            );
+            lowest = lowest.min(s.position[1]);
+        }
+        // It fell through the bottom of the circle (y = -0.3).
+        assert!(lowest < -0.29, "lowest point {lowest}");
+    }
 }

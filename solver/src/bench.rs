@@ -6,7 +6,9 @@
 
 use std::time::{Duration, Instant};
 
-use common::scene::{Boundary, Domain, Effects, FluidBlock, Output, Physics, Scene, Viscosity};
+use common::scene::{
+    Boundary, BoundaryPressure, Domain, Effects, FluidBlock, Output, Physics, Scene, Viscosity,
+};
 
 use crate::simulation::Simulation;
 
@@ -89,13 +91,15 @@ pub fn measure(
     threads: usize,
     warmup: u64,
     steps: u64,
+    boundary_pressure: BoundaryPressure,
 ) -> Result<BenchResult, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| e.to_string())?;
     pool.install(|| {
-        let scene = dam_break_scene(target);
+        let mut scene = dam_break_scene(target);
+        scene.physics.boundary_pressure = boundary_pressure;
         let can_reset = reset_peak_rss();
         let base = proc_status_kib("VmRSS:");
         let mut sim = Simulation::new(&scene)?;
@@ -130,6 +134,7 @@ pub fn measure(
             .chain(fused.iter().copied())
             .collect::<Vec<_>>()
             .join("+");
+        // Density includes the boundary pressure extrapolation when it is on.
         let mut shares = vec![
             ("neighbours".to_string(), t.neighbours.as_secs_f64() / w),
             ("density".to_string(), t.density.as_secs_f64() / w),
@@ -159,9 +164,15 @@ pub fn measure(
 
 /// Runs and prints the whole benchmark; each configuration is measured `repeat`
 /// times and the fastest run is kept (the machine may be shared).
-pub fn run(sizes: &[usize], threads: &[usize], steps: u64, repeat: usize) -> Result<(), String> {
+pub fn run(
+    sizes: &[usize],
+    threads: &[usize],
+    steps: u64,
+    repeat: usize,
+    boundary_pressure: BoundaryPressure,
+) -> Result<(), String> {
     println!(
-        "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on), {steps} steps after 20 warm-up steps, best of {repeat}"
+        "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on, boundary pressure {boundary_pressure:?}), {steps} steps after 20 warm-up steps, best of {repeat}"
     );
     println!(
         "{:>8} {:>8} {:>7} {:>12} {:>10}  {:<58} {:>8} {:>8}",
@@ -182,7 +193,7 @@ pub fn run(sizes: &[usize], threads: &[usize], steps: u64, repeat: usize) -> Res
         for &th in threads {
             let mut best: Option<BenchResult> = None;
             for _ in 0..repeat.max(1) {
-                let r = measure(size, th, 20, steps)?;
+                let r = measure(size, th, 20, steps, boundary_pressure)?;
                 if per_step.is_empty() && best.is_none() {
                     first_peak = Some(r.peak_bytes_per_particle);
                 }

@@ -3,6 +3,8 @@
 //! 1. neighbourhood: sort the particles into the grid, build neighbour lists
 //!    (Algorithm 3.1 line 5, done first so every step starts from fresh lists);
 //! 2. density rho_i by summation (eq. 5) and pressure p_i by the state equation (eq. 6);
+//!    then, by default, each boundary sample's pressure extrapolated from the fluid
+//!    (Adami et al. 2012, eq. 27);
 //! 3. pressure acceleration (eq. 7) against fluid and boundaries (Akinci 2012), plus gravity,
 //!    and the pairwise effects the scene switches on (viscosity, eqs. 8-9) in the same loop;
 //! 4. the other non-pressure effects the scene switches on, each a pass of its own;
@@ -43,6 +45,8 @@ pub struct Params {
     /// Exponent k2 of eq. (6).
     pub gamma: f32,
     pub clamp_negative_pressure: bool,
+    /// Boundary samples take pressures extrapolated from the fluid (else Akinci's single term).
+    pub extrapolate_boundary_pressure: bool,
     /// Particle spacing, m.
     pub spacing: f32,
     pub cfl: f32,
@@ -63,6 +67,8 @@ impl Params {
             k1: rho0 * c0 * c0 / gamma,
             gamma,
             clamp_negative_pressure: scene.physics.clamp_negative_pressure,
+            extrapolate_boundary_pressure: scene.physics.boundary_pressure
+                == common::scene::BoundaryPressure::Extrapolated,
             spacing: scene.spacing as f32,
             cfl: scene.physics.cfl as f32,
             fixed_dt: scene.physics.dt.map(|d| d as f32),
@@ -171,6 +177,8 @@ pub struct Simulation {
     pub boundary_force: Vec<DVec3>,
     /// Moment of that force about the world origin, N m.
     pub boundary_moment: Vec<DVec3>,
+    /// p_b / rho0^2 of each boundary sample (only with extrapolated boundary pressure).
+    boundary_dp: Vec<f32>,
     /// The dynamic bodies' samples, when the scene has bodies.
     pub bodies: Option<Bodies>,
     /// The rigid side of the coupling, when the scene has bodies.
@@ -244,6 +252,7 @@ impl Simulation {
             body_forces: vec![BodyForce::default(); scene.body.len()],
             states: Vec::with_capacity(scene.body.len()),
             link: None,
+            boundary_dp: Vec::new(),
             bodies,
             t: 0.0,
             step: 0,
@@ -301,6 +310,9 @@ impl Simulation {
         self.update_neighbourhood();
         let t1 = Instant::now();
         let (density_error_mean, density_error_max) = self.compute_density_pressure();
+        if self.params.extrapolate_boundary_pressure {
+            self.extrapolate_boundary_pressure();
+        }
         let t2 = Instant::now();
         self.compute_pressure_accelerations();
         let t3 = Instant::now();
@@ -448,6 +460,44 @@ impl Simulation {
         ((sum / f.x.len().max(1) as f64) as f32, max)
     }
 
+    /// Step 2b (optional): each boundary sample's pressure from the fluid around it,
+    /// p_b = (sum_f p_f W_bf + g . sum_f rho_f (x_b - x_f) W_bf) / sum_f W_bf
+    /// (Adami, Hu & Adams 2012, eq. 27, the sample's own acceleration neglected),
+    /// clamped at 0; stored as p_b / rho0^2.
+    fn extrapolate_boundary_pressure(&mut self) {
+        let b = &self.boundary;
+        self.boundary_dp.resize(b.len(), 0.0);
+        let (x, rho) = (&self.fluid.x, &self.fluid.rho);
+        let (kernel, params, grid) = (&self.kernel, &self.params, &self.grid);
+        let h2 = kernel.support_radius2();
+        let inv_rho02 = 1.0 / (params.rho0 * params.rho0);
+        self.boundary_dp
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(k, dp)| {
+                let xb = b.x[k];
+                let (mut sw, mut sp, mut sr) = (0.0f32, 0.0f32, Vec3::ZERO);
+                grid.for_each_neighbour_range(grid.coords(xb), |range| {
+                    for f in range {
+                        let r = xb - x[f];
+                        let r2 = r.length_squared();
+                        if r2 < h2 {
+                            let w = kernel.w(r2.sqrt());
+                            sw += w;
+                            sp += params.pressure(rho[f]) * w;
+                            sr += r * (rho[f] * w);
+                        }
+                    }
+                });
+                *dp = if sw > 0.0 {
+                    ((sp + params.gravity.dot(sr)) / sw).max(0.0) * inv_rho02
+                } else {
+                    0.0
+                };
+            });
+    }
+
     /// Step 3: a_i = g - sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij   (eq. 7)
     ///              - sum_b psi_b (p_i / rho_i^2) grad W_ib              (Akinci 2012, eq. 10:
     /// the sample takes the particle's pressure), and the reaction of each boundary
@@ -481,6 +531,9 @@ impl Simulation {
         self.reaction_scratch
             .resize(f.x.len().div_ceil(BLOCK) * objects, [DVec3::ZERO; 2]);
         let moving = b.body_count > 0;
+        // With extrapolated boundary pressure the sample's p_b / rho0^2 joins the particle's.
+        let boundary_dp = &self.boundary_dp;
+        let extrapolated = !boundary_dp.is_empty();
         f.a.par_chunks_mut(BLOCK)
             .zip(self.reaction_scratch.par_chunks_mut(objects))
             .enumerate()
@@ -505,13 +558,18 @@ impl Simulation {
                         }
                     }
                     let mut lap_b = Vec3::ZERO;
-                    if dpi != 0.0 || (VISCOSITY && visc.boundary > 0.0) {
+                    if dpi != 0.0 || extrapolated || (VISCOSITY && visc.boundary > 0.0) {
                         for &kb in nb.boundary(i) {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
                             let r2 = x_ib.length_squared();
                             let grad = kernel.grad_w(x_ib, r2.sqrt());
-                            let mut a_ib = grad * (b.psi[kb] * dpi);
+                            let dp_ib = if extrapolated {
+                                dpi + boundary_dp[kb]
+                            } else {
+                                dpi
+                            };
+                            let mut a_ib = grad * (b.psi[kb] * dp_ib);
                             if VISCOSITY {
                                 // Relative to the sample's velocity (zero for static walls).
                                 let v_ib = if moving { vi - b.velocity(kb) } else { vi };
@@ -713,6 +771,7 @@ impl Simulation {
             // two grids (fluid, boundary): a shared rank and a cell start each per cell
             + 12 * self.grid.cell_count()
             + 48 * self.reaction_scratch.capacity()
+            + 4 * self.boundary_dp.capacity()
     }
 }
 

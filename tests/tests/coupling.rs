@@ -111,7 +111,16 @@ fn a_sphere_three_times_denser_than_water_sinks_and_rests_on_the_floor() {
             "[[body]]\nshape = \"sphere\"\nradius = {r}\ndensity = 3000.0\nposition = [0.1, 0.085, 0.1]\n"
         ),
     );
-    let poses = read_bodies(&run("sink", &scene, &[]), 0);
+    let out = run("sink", &scene, &[]);
+    let poses = read_bodies(&out, 0);
+    // The body's shape is exported once, as a PLY mesh.
+    let mesh = std::fs::read(out.join("body_0.ply")).unwrap();
+    let header = String::from_utf8_lossy(&mesh[..mesh.len().min(400)]).into_owned();
+    assert!(
+        header.starts_with("ply\nformat binary_little_endian 1.0\n")
+            && header.contains("element face"),
+        "{header}"
+    );
     let last = poses.last().unwrap();
     // At rest on the floor (y = 0): its centre one radius up, within half a spacing
     // (the fluid's samples keep no gap under a body; rapier's contact tolerance is smaller).
@@ -347,7 +356,8 @@ locked = ["z", "rx", "ry"]
     let x0 = sim.bodies.as_ref().unwrap().states[0].position[0];
     let mut impulse = 0.0f64;
     let (mut peak_impulse, mut worst, mut peak_v) = (0.0f64, 0.0f64, 0.0f64);
-    while sim.t < 0.5 {
+    // Until 0.35 s: later the box reaches the far wall, whose contact adds momentum.
+    while sim.t < 0.35 {
         let report = sim.step(f64::INFINITY).unwrap_or_else(|e| panic!("{e}"));
         impulse += sim.body_forces[0].force[0] as f64 * report.dt as f64;
         let v = sim.bodies.as_ref().unwrap().states[0].linvel[0] as f64;
@@ -429,4 +439,113 @@ fn ctrl_c_stops_a_coupled_run_cleanly() {
         .count()
         - 1;
     assert_eq!(read_bodies(&out, 0).len(), frames);
+}
+
+/// Height of the free surface away from the body: the top particle of each x
+/// column further than `clear` from `x_body`, plus half a spacing, averaged.
+fn surface_height(frame: &Path, x_body: f64, clear: f64, dx: f64) -> f64 {
+    let bytes = std::fs::read(frame).unwrap();
+    let particles = solver::export::ply::decode(&bytes).unwrap().particles;
+    let mut top = std::collections::HashMap::new();
+    for p in particles
+        .iter()
+        .filter(|p| (p.x[0] as f64 - x_body).abs() > clear)
+    {
+        let y = top
+            .entry((p.x[0] as f64 / dx).round() as i64)
+            .or_insert(f64::MIN);
+        *y = y.max(p.x[1] as f64);
+    }
+    top.values().sum::<f64>() / top.len() as f64 + 0.5 * dx
+}
+
+#[test]
+fn floating_boxes_settle_to_their_archimedes_draft() {
+    // A box of density ratio s floats with s of its height under the surface. Its
+    // width/height squared, 2.8, is above 6 s (1 - s) (at most 1.5): it floats
+    // upright. It spans the quasi-2D tank across z, frictionless, so no fluid
+    // channel runs along its sides. Measured: -1.9 % (s = 0.3), -0.4 % (s = 0.7)
+    // with the default extrapolated boundary pressure; Akinci's single-factor
+    // term gives -7 to -8 % (the fluid compresses against the body).
+    let h = 0.12;
+    let scene_for = |s: f64| {
+        format!(
+            r#"
+spacing = 0.01
+[domain]
+min = [-0.03, -0.03, -0.03]
+max = [0.43, 0.48, 0.09]
+[physics]
+max_speed = 1.0
+[effects.viscosity]
+fluid = 2e-3
+boundary = 1e-3
+[[fluid]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.22, 0.06]
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.45, 0.06]
+[[body]]
+shape = "box"
+size = [0.2, {h}, 0.06]
+density = {density}
+friction = 0.0
+position = [0.2, 0.25, 0.03]
+locked = ["z", "rx", "ry"]
+[output]
+duration = 2.5
+fps = 20
+"#,
+            density = 1000.0 * s
+        )
+    };
+    // Both runs at once (one core each).
+    let outs: Vec<(f64, PathBuf)> = std::thread::scope(|scope| {
+        let runs: Vec<_> = [0.3, 0.7]
+            .map(|s| {
+                let scene = scene_for(s);
+                scope.spawn(move || (s, run(&format!("float-{s}"), &scene, &["--threads", "1"])))
+            })
+            .into_iter()
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    for (s, out) in outs {
+        let poses = read_bodies(&out, 0);
+        let end = poses.last().unwrap().t;
+        // The mean draft over the last 0.5 s (the box still bobs a little).
+        let last: Vec<(usize, &Pose)> = poses
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.t >= end - 0.5)
+            .collect();
+        let draft = last
+            .iter()
+            .map(|(k, p)| {
+                let frame = out.join(format!("fluid_{k:05}.ply"));
+                surface_height(&frame, p.x[0], 0.13, 0.01) - (p.x[1] - 0.5 * h)
+            })
+            .sum::<f64>()
+            / last.len() as f64;
+        let error = draft / (s * h) - 1.0;
+        eprintln!(
+            "density ratio {s}: draft {draft:.4} m, Archimedes {:.4} m ({:+.1} %)",
+            s * h,
+            100.0 * error
+        );
+        assert!(
+            error.abs() < 0.05,
+            "density ratio {s}: draft {draft} m vs {} m ({:+.1} %)",
+            s * h,
+            100.0 * error
+        );
+        let tilt = last.iter().map(|(_, p)| p.q[2].abs()).fold(0.0, f64::max);
+        assert!(
+            tilt < 0.02,
+            "density ratio {s}: the box tilts, |q_z| up to {tilt}"
+        );
+    }
 }

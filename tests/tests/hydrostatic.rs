@@ -39,9 +39,9 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
     // Interior: more than one support radius (two spacings, plus half a spacing
     // for the particle) from the side walls, and whole layers at least two
     // spacings above the floor and below the free surface, where the kernel is
-    // cut off. Along the walls the EOS pressure is biased high (measured +25 to
-    // +33 % at this spacing, printed below): the boundary's density share there
-    // is not yet exact (docs/validation.md).
+    // cut off. Along the walls the particles' pressures are checked as a whole:
+    // with the default extrapolated boundary pressure they match too (measured
+    // +0.5 %; Akinci's single-factor term reads +25 to +33 % there, docs/validation.md).
     let wall_gap = 2.5 * dx;
     let (mut wall_sum, mut wall_ref, mut wall_n) = (0.0, 0.0, 0);
     for (i, x) in sim.fluid.x.iter().enumerate() {
@@ -55,9 +55,15 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
             wall_n += 1;
         }
     }
+    let wall_err = wall_sum / wall_ref - 1.0;
     println!(
         "along the side walls: mean pressure {:+.1} % from hydrostatic over {wall_n} particles",
-        100.0 * (wall_sum / wall_ref - 1.0)
+        100.0 * wall_err
+    );
+    assert!(
+        wall_err.abs() < TOLERANCE,
+        "along the side walls the pressure is {:+.1} % from hydrostatic",
+        100.0 * wall_err
     );
     for layer in 2..layers.saturating_sub(2) {
         let (lo, hi) = (layer as f64 * dx, (layer + 1) as f64 * dx);

@@ -97,6 +97,22 @@ pub struct Physics {
     pub dt: Option<f64>,
     /// Clamp negative pressures to zero (avoids the tensile instability at free surfaces).
     pub clamp_negative_pressure: bool,
+    /// The pressure a boundary sample takes in the pressure force.
+    pub boundary_pressure: BoundaryPressure,
+}
+
+/// How boundary samples take part in the pressure force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryPressure {
+    /// Akinci et al. 2012, eq. 10: the sample takes no pressure of its own; the particle's
+    /// p_i / rho_i^2 alone (conservative; the fluid compresses against walls).
+    Akinci,
+    /// The sample's pressure extrapolated from the fluid around it, with the hydrostatic
+    /// term (Adami, Hu & Adams 2012, eq. 27), mirrored into the force as a fluid
+    /// neighbour's (Band et al. 2018). The default.
+    #[default]
+    Extrapolated,
 }
 
 impl Default for Physics {
@@ -112,6 +128,7 @@ impl Default for Physics {
             cfl: 0.4,
             dt: None,
             clamp_negative_pressure: true,
+            boundary_pressure: BoundaryPressure::Extrapolated,
         }
     }
 }

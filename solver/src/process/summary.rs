@@ -27,6 +27,8 @@ pub struct Summary {
     pub clamped: u64,
     pub export: Option<(PathBuf, usize)>,
     pub effects: Vec<String>,
+    /// Body names and how they were coupled, when the scene has bodies.
+    pub bodies: Option<(Vec<String>, &'static str)>,
 }
 
 impl Summary {
@@ -57,6 +59,10 @@ impl Summary {
             clamped: sim.stats.clamped,
             export,
             effects: sim.effects.iter().map(|e| e.name().to_string()).collect(),
+            bodies: sim
+                .bodies
+                .as_ref()
+                .map(|b| (b.names.clone(), sim.coupling().unwrap_or("not coupled"))),
         }
     }
 }
@@ -84,6 +90,14 @@ impl fmt::Display for Summary {
                 self.effects.join(", ")
             }
         )?;
+        if let Some((names, how)) = &self.bodies {
+            writeln!(
+                f,
+                "bodies         {} ({}), coupled: {how}",
+                names.len(),
+                names.join(", ")
+            )?;
+        }
         writeln!(
             f,
             "steps          {} over {:.4} s simulated",
