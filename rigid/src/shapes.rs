@@ -137,18 +137,18 @@ pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, 
                     formula.as_deref(),
                 )
                 .map_err(|e| format!("boundary[{i}] (heightfield): {e}"))?;
-                let step = scene.spacing;
-                let nx = ((max[0] - min[0]) / step).ceil().max(1.0) as usize + 1;
-                let nz = ((max[1] - min[1]) / step).ceil().max(1.0) as usize + 1;
-                let mut vertices = Vec::with_capacity(nx * nz);
-                for k in 0..nz {
-                    for j in 0..nx {
+                let (nx, nz, heights) = files::terrain_lattice(*min, *max, scene.spacing, f)
+                    .map_err(|e| format!("boundary[{i}] (heightfield): {e}"))?;
+                let vertices: Vec<Vector> = heights
+                    .iter()
+                    .enumerate()
+                    .map(|(n, y)| {
+                        let (j, k) = (n % nx, n / nx);
                         let x = min[0] + (max[0] - min[0]) * j as f64 / (nx - 1) as f64;
                         let z = min[1] + (max[1] - min[1]) * k as f64 / (nz - 1) as f64;
-                        let y = f(x, z).map_err(|e| format!("boundary[{i}] (heightfield): {e}"))?;
-                        vertices.push(vec3([x, y, z]));
-                    }
-                }
+                        vec3([x, *y, z])
+                    })
+                    .collect();
                 let mut indices = Vec::new();
                 for k in 0..nz - 1 {
                     for j in 0..nx - 1 {

@@ -359,4 +359,23 @@ position = [0.0, 0.0, 0.0]
         // It fell through the bottom of the circle (y = -0.3).
         assert!(lowest < -0.29, "lowest point {lowest}");
     }
+
+    #[test]
+    fn bodies_rest_on_heightfield_terrain() {
+        // Flat terrain at y = -0.5 from a formula; the sphere (radius 0.1) falls onto it.
+        let mut w = RigidWorld::new(&scene(
+            "[[boundary]]\nshape = \"heightfield\"\nmin = [-0.9, -0.9]\nmax = [0.9, 0.9]\nformula = \"-0.5\"",
+        ))
+        .unwrap();
+        for _ in 0..2000 {
+            w.step(&[BodyForce::default()], 1e-3);
+        }
+        let s = state(&w);
+        assert!(
+            (s.position[1] - (-0.4)).abs() < 5e-3,
+            "resting at y = {}",
+            s.position[1]
+        );
+        assert!(s.linvel[1].abs() < 1e-2, "{s:?}");
+    }
 }

@@ -132,3 +132,24 @@ pub fn terrain_height(
         (None, None) => Err("a heightfield needs `image` or `formula`".to_string()),
     }
 }
+
+/// Terrain heights on the regular (x, z) lattice of at most `spacing` over
+/// [min, max]: (points along x, points along z, heights row by row in z).
+pub fn terrain_lattice(
+    min: [f64; 2],
+    max: [f64; 2],
+    spacing: f64,
+    f: impl Fn(f64, f64) -> Result<f64, String>,
+) -> Result<(usize, usize, Vec<f64>), String> {
+    let nx = ((max[0] - min[0]) / spacing).ceil().max(1.0) as usize + 1;
+    let nz = ((max[1] - min[1]) / spacing).ceil().max(1.0) as usize + 1;
+    let mut heights = Vec::with_capacity(nx * nz);
+    for k in 0..nz {
+        for i in 0..nx {
+            let x = min[0] + (max[0] - min[0]) * i as f64 / (nx - 1) as f64;
+            let z = min[1] + (max[1] - min[1]) * k as f64 / (nz - 1) as f64;
+            heights.push(f(x, z)?);
+        }
+    }
+    Ok((nx, nz, heights))
+}

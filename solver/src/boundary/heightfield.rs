@@ -25,16 +25,7 @@ impl Heightfield {
         spacing: f64,
         f: impl Fn(f64, f64) -> Result<f64, String>,
     ) -> Result<Self, String> {
-        let nx = ((max[0] - min[0]) / spacing).ceil().max(1.0) as usize + 1;
-        let nz = ((max[1] - min[1]) / spacing).ceil().max(1.0) as usize + 1;
-        let mut heights = Vec::with_capacity(nx * nz);
-        for k in 0..nz {
-            for i in 0..nx {
-                let x = min[0] + (max[0] - min[0]) * i as f64 / (nx - 1) as f64;
-                let z = min[1] + (max[1] - min[1]) * k as f64 / (nz - 1) as f64;
-                heights.push(f(x, z)?);
-            }
-        }
+        let (nx, nz, heights) = common::scene::files::terrain_lattice(min, max, spacing, f)?;
         Ok(Self {
             min,
             max,
@@ -53,12 +44,8 @@ impl Heightfield {
         height: [f64; 2],
         spacing: f64,
     ) -> Result<Self, String> {
-        let image = common::scene::files::read_gray_png(path)?;
-        Self::from_fn(min, max, spacing, |x, z| {
-            let u = (x - min[0]) / (max[0] - min[0]) * (image.width - 1) as f64;
-            let v = (z - min[1]) / (max[1] - min[1]) * (image.height - 1) as f64;
-            Ok(height[0] + (height[1] - height[0]) * image.bilinear(u, v))
-        })
+        let f = common::scene::files::terrain_height(min, max, Some(path), Some(height), None)?;
+        Self::from_fn(min, max, spacing, f)
     }
 
     /// Height at (x, z), bilinear, clamped to the rectangle.

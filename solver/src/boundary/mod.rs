@@ -172,19 +172,15 @@ impl BoundarySet {
                     height,
                     formula,
                 } => {
-                    let hf = match (image, formula) {
-                        (Some(img), _) => Heightfield::from_png(
-                            &scene.base_dir.join(img),
-                            *min,
-                            *max,
-                            height.unwrap_or([0.0, 1.0]),
-                            spacing,
-                        ),
-                        (None, Some(f)) => Heightfield::from_fn(*min, *max, spacing, |x, z| {
-                            common::scene::formula::eval_height(f, x, z)
-                        }),
-                        (None, None) => Err("a heightfield needs `image` or `formula`".to_string()),
-                    }
+                    let image = image.as_ref().map(|p| scene.base_dir.join(p));
+                    let hf = common::scene::files::terrain_height(
+                        *min,
+                        *max,
+                        image.as_deref(),
+                        *height,
+                        formula.as_deref(),
+                    )
+                    .and_then(|f| Heightfield::from_fn(*min, *max, spacing, f))
                     .map_err(|e| format!("boundary[{i}] (heightfield): {e}"))?;
                     hf.sample(&mut pts, spacing);
                     ("heightfield", false, Solid::Heightfield(hf))
