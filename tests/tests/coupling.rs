@@ -219,32 +219,8 @@ fn the_transport_between_processes_changes_nothing() {
 
 #[test]
 fn killing_the_rigid_process_stops_the_run_within_two_seconds() {
-    let dir = temp_dir("kill-rigid");
-    let path = write_scene(&dir, &light_box(500.0, 20.0));
-    let out = dir.join("out");
-    let mut child = Command::new(wcsph_bin())
-        .current_dir(root())
-        .args([
-            "run",
-            path.to_str().unwrap(),
-            "--quiet",
-            "--export",
-            out.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let (mut child, out) = start_run("kill-rigid", &light_box(500.0, 20.0), 3);
     let launcher = child.id();
-    // Wait until the run is under way (a few frames written).
-    let start = Instant::now();
-    while std::fs::read_to_string(out.join("bodies.csv")).map_or(0, |t| t.lines().count()) < 4 {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the run did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
     let rigid = children(launcher)
         .into_iter()
         .find(|pid| cmdline(*pid).contains("proc\0rigid"))
@@ -289,6 +265,39 @@ fn killing_the_rigid_process_stops_the_run_within_two_seconds() {
             );
         }
     }
+}
+
+/// Starts `wcsph run SCENE --export DIR` (a long run) in the background and waits
+/// until `frames` pose frames are written. Returns the launcher and DIR.
+fn start_run(name: &str, scene: &str, frames: usize) -> (std::process::Child, PathBuf) {
+    let dir = temp_dir(name);
+    let path = write_scene(&dir, scene);
+    let out = dir.join("out");
+    let child = Command::new(wcsph_bin())
+        .current_dir(root())
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--export",
+            out.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    // bodies.csv: a header line, then one line per frame for the one body.
+    while std::fs::read_to_string(out.join("bodies.csv")).map_or(0, |t| t.lines().count())
+        < frames + 1
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (child, out)
 }
 
 fn children(pid: u32) -> Vec<u32> {
@@ -385,30 +394,7 @@ locked = ["z", "rx", "ry"]
 
 #[test]
 fn ctrl_c_stops_a_coupled_run_cleanly() {
-    let dir = temp_dir("ctrl-c-coupled");
-    let path = write_scene(&dir, &light_box(500.0, 20.0));
-    let out = dir.join("out");
-    let mut child = Command::new(wcsph_bin())
-        .current_dir(root())
-        .args([
-            "run",
-            path.to_str().unwrap(),
-            "--quiet",
-            "--export",
-            out.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while std::fs::read_to_string(out.join("bodies.csv")).map_or(0, |t| t.lines().count()) < 3 {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the run did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let (mut child, out) = start_run("ctrl-c-coupled", &light_box(500.0, 20.0), 2);
     let roles = children(child.id());
     assert_eq!(
         roles.len(),
