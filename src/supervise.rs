@@ -78,6 +78,20 @@ fn spawn(
     Ok(Supervised { name, pid, tail })
 }
 
+/// `proc ROLE --scene SCENE --set K=V ...`: what every role is started with.
+fn role_args(role: &str, scene: &std::path::Path, set: &[String]) -> Vec<String> {
+    let mut out = vec![
+        "proc".into(),
+        role.into(),
+        "--scene".into(),
+        scene.display().to_string(),
+    ];
+    for s in set {
+        out.extend(["--set".into(), s.clone()]);
+    }
+    out
+}
+
 fn signal(pid: u32, sig: i32) {
     // SAFETY: kill(2) with a pid we started; at worst it fails with ESRCH.
     unsafe {
@@ -104,16 +118,7 @@ pub fn run(args: RunArgs) -> ExitCode {
             eprintln!("warning: cannot install the Ctrl-C handler: {e}");
         }
     }
-    let mut solver_args = vec![
-        "proc".into(),
-        "solver".into(),
-        "--scene".into(),
-        scene_path.display().to_string(),
-    ];
-    for s in &args.common.set {
-        solver_args.push("--set".into());
-        solver_args.push(s.clone());
-    }
+    let mut solver_args = role_args("solver", &scene_path, &args.common.set);
     if let Some(n) = args.common.threads {
         solver_args.extend(["--threads".into(), n.to_string()]);
     }
@@ -135,17 +140,12 @@ pub fn run(args: RunArgs) -> ExitCode {
         }
     }
     if with_rigid {
-        let mut rigid_args = vec![
-            "proc".into(),
-            "rigid".into(),
-            "--scene".into(),
-            scene_path.display().to_string(),
-        ];
-        for s in &args.common.set {
-            rigid_args.push("--set".into());
-            rigid_args.push(s.clone());
-        }
-        match spawn("rigid", rigid_args, &prefix, &tx) {
+        match spawn(
+            "rigid",
+            role_args("rigid", &scene_path, &args.common.set),
+            &prefix,
+            &tx,
+        ) {
             Ok(s) => running.push(s),
             Err(e) => {
                 eprintln!("error: cannot start the rigid process: {e}");
