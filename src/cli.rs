@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 
 /// Weakly compressible SPH fluid simulation.
 ///
@@ -22,6 +22,9 @@ pub enum Command {
     Check(CheckArgs),
     /// Benchmark the solver on the dam break at several sizes.
     Bench(BenchArgs),
+    /// Draw a running simulation: in a window, or headless into PNG frames.
+    /// Attaches to the run whose prefix is in WCSPH_SERVICE_PREFIX (or --prefix).
+    Render(RenderArgs),
     /// Internal: run one role of a run as this process.
     #[command(subcommand, hide = true)]
     Proc(Proc),
@@ -31,11 +34,13 @@ impl Default for Command {
     fn default() -> Self {
         Command::Run(RunArgs {
             scene: None,
-            renderer: RendererChoice::None,
+            renderer: RendererChoice::Auto,
+            view: ViewArgs::default(),
             export: Some(PathBuf::from("out")),
             common: SceneArgs::default(),
             quiet: false,
             rigid_in_process: false,
+            run_id: None,
         })
     }
 }
@@ -51,20 +56,103 @@ pub struct SceneArgs {
     pub threads: Option<u16>,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ValueEnum)]
+/// `--renderer`: `auto` (a window where a display exists, else headless),
+/// `window`, `headless`, `none`, or any other text: a command line started with
+/// the run's service prefix in WCSPH_SERVICE_PREFIX.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub enum RendererChoice {
-    /// No renderer: simulate (and export) only.
     #[default]
+    Auto,
+    Window,
+    Headless,
     None,
+    Command(String),
+}
+
+impl std::str::FromStr for RendererChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s.trim() {
+            "auto" => Self::Auto,
+            "window" => Self::Window,
+            "headless" => Self::Headless,
+            "none" => Self::None,
+            "" => {
+                return Err(
+                    "empty renderer: use auto, window, headless, none or a command line".into(),
+                );
+            }
+            cmd => Self::Command(cmd.to_string()),
+        })
+    }
+}
+
+/// Options of the renderer's output.
+#[derive(Debug, Clone, Default, Args)]
+pub struct ViewArgs {
+    /// Headless: folder for the PNG frames (default: FRAMES under the export
+    /// folder, else out/frames).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Image or window size.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Stop the renderer after N frames (the simulation goes on).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u64>,
+    /// What to show: final, depth, smoothed-depth, normals, thickness, shadow-map.
+    #[arg(long, value_name = "VIEW", value_parser = parse_view)]
+    pub view: Option<String>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("invalid size `{s}`: use WIDTHxHEIGHT, e.g. 1280x720");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(format!(
+            "invalid size `{s}`: each side must be 16 to 8192 pixels"
+        ));
+    }
+    Ok((w, h))
+}
+
+fn parse_view(s: &str) -> Result<String, String> {
+    renderer::DebugView::parse(s).map(|_| s.to_string())
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Write PNG frames instead of opening a window.
+    #[arg(long)]
+    pub headless: bool,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// iceoryx2 service prefix (`wcsph/<run id>`); default: from WCSPH_SERVICE_PREFIX.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Seconds to wait for the run to start.
+    #[arg(long, default_value_t = 30.0)]
+    pub wait: f64,
+    /// Testing: subscribe, then never read (a renderer that hangs).
+    #[arg(long, hide = true)]
+    pub stall: bool,
 }
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// Scene file (TOML). Default: scenes/default.toml.
     pub scene: Option<PathBuf>,
-    /// Which renderer to start.
-    #[arg(long, value_enum, default_value_t = RendererChoice::None)]
+    /// Which renderer to start: auto (a window where a display exists, else
+    /// headless PNG frames), window, headless, none, or a command line, started
+    /// with the run's service prefix in WCSPH_SERVICE_PREFIX.
+    #[arg(long, default_value = "auto", value_name = "RENDERER")]
     pub renderer: RendererChoice,
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// Write one PLY per output frame and frames.csv into DIR.
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
@@ -76,6 +164,10 @@ pub struct RunArgs {
     /// Testing: step the bodies inside the fluid process instead of a rigid process.
     #[arg(long, hide = true)]
     pub rigid_in_process: bool,
+    /// Name of the run's services (`wcsph/<ID>`), so that `wcsph render --prefix
+    /// wcsph/<ID>` can attach later; default: unique to this run.
+    #[arg(long, value_name = "ID")]
+    pub run_id: Option<String>,
 }
 
 #[derive(Debug, Args)]

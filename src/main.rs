@@ -1,6 +1,7 @@
 //! `wcsph`: the launcher. `wcsph run SCENE` validates the scene, starts the
-//! fluid process, the rigid process when the scene has bodies (and, once it
-//! exists, the renderer) and supervises them. Each role is this same binary started as `wcsph proc ROLE`.
+//! fluid process, the rigid process when the scene has bodies, and the renderer
+//! the run asks for, and supervises them. Each role is this same binary, started
+//! as `wcsph proc ROLE` (the renderer as `wcsph render`).
 
 mod cli;
 mod roles;
@@ -16,6 +17,7 @@ fn main() -> ExitCode {
         cli::Command::Run(args) => supervise::run(args),
         cli::Command::Check(args) => roles::check(args),
         cli::Command::Bench(args) => roles::bench(args),
+        cli::Command::Render(args) => roles::render(args),
         cli::Command::Proc(p) => match p {
             cli::Proc::Solver(args) => roles::solver(args),
             cli::Proc::Rigid(args) => roles::rigid(args),

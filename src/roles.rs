@@ -1,4 +1,5 @@
-//! The commands that run in this process: the fluid role, `check`, `bench`.
+//! The commands that run in this process: the fluid role, the rigid role, the
+//! renderer, `check`, `bench`.
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -6,9 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use common::scene::{Override, Scene, load_scene};
 use common::services::{PREFIX_ENV, ServicePrefix};
-use solver::process::{Ending, ProgressMode, RunConfig, publisher::FramePublisher, run_scene};
+use solver::process::publisher::{DescriptionPublisher, FramePublisher};
+use solver::process::{Ending, ProgressMode, RunConfig, run_scene};
 
-use crate::cli::{BenchArgs, CheckArgs, RigidArgs, SceneArgs, SolverArgs};
+use crate::cli::{BenchArgs, CheckArgs, RenderArgs, RigidArgs, SceneArgs, SolverArgs};
 
 /// Exit code of a run stopped by Ctrl-C (128 + SIGINT).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -69,8 +71,23 @@ pub fn solver(args: SolverArgs) -> ExitCode {
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
+    // The description first, so that a renderer has it before the first frame.
+    let description = match prefix
+        .as_ref()
+        .map(|p| common::view::describe(&scene).and_then(|d| DescriptionPublisher::publish(p, &d)))
+        .transpose()
+    {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let publisher = match prefix.map(|p| FramePublisher::new(&p, 1 << 16)).transpose() {
-        Ok(p) => p,
+        Ok(p) => p.map(|p| match description {
+            Some(d) => p.with_description(d),
+            None => p,
+        }),
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
@@ -250,6 +267,80 @@ pub fn bench(args: BenchArgs) -> ExitCode {
         args.repeat as usize,
         boundary_pressure,
     ) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `wcsph render`: the renderer process, attached to a run by its prefix.
+pub fn render(args: RenderArgs) -> ExitCode {
+    let prefix = match prefix_of(args.prefix.clone()) {
+        Ok(Some(p)) => p,
+        Ok(None) => {
+            eprintln!(
+                "error: the renderer needs the run's --prefix (or {PREFIX_ENV}); `wcsph run` starts one for you"
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+        Err(code) => return code,
+    };
+    let view = args
+        .view
+        .view
+        .as_deref()
+        .map(renderer::DebugView::parse)
+        .transpose()
+        .unwrap_or_default()
+        .unwrap_or_default();
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
+            eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+        }
+    }
+    let size = args.view.size.unwrap_or((1280, 720));
+    let wait = std::time::Duration::from_secs_f64(args.wait.max(0.0));
+    let result = if args.stall {
+        renderer::feed::Feed::connect(&prefix, wait, &stop).map(|feed| {
+            while !stop.load(Ordering::Relaxed) && !feed.publisher_gone() {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+        })
+    } else if args.headless {
+        let opts = renderer::headless::HeadlessOptions {
+            out: args.view.out.clone().unwrap_or_else(|| "out/frames".into()),
+            size,
+            frames: args.view.frames,
+            view,
+            connect_timeout: wait,
+        };
+        renderer::headless::run_headless(&prefix, &opts, &stop).map(|r| {
+            println!(
+                "renderer: {} frames of {}x{} into {} ({} per frame on {})",
+                r.written,
+                size.0,
+                size.1,
+                opts.out.display(),
+                format_args!("{:.1} ms", r.mean_frame.as_secs_f64() * 1e3),
+                r.adapter
+            );
+        })
+    } else {
+        let opts = renderer::window::WindowOptions {
+            size,
+            frames: args.view.frames,
+            view,
+            connect_timeout: wait,
+        };
+        renderer::window::run_window(&prefix, &opts, &stop).map(|n| {
+            println!("renderer: window closed after {n} frames");
+        })
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use common::services::{self, PREFIX_ENV, ServicePrefix};
 
-use crate::cli::RunArgs;
+use crate::cli::{RendererChoice, RunArgs};
 use crate::roles::{EXIT_INTERRUPTED, load};
 
 /// Lines of a failed process's error output to show.
@@ -40,16 +40,21 @@ struct Supervised {
     tail: Arc<Mutex<VecDeque<String>>>,
 }
 
-/// Starts `proc ROLE` args as a child whose stderr is forwarded and remembered.
+/// This binary with `args` (a role of the run).
+fn this_binary(args: Vec<String>) -> std::io::Result<Command> {
+    let mut c = Command::new(std::env::current_exe()?);
+    c.args(args);
+    Ok(c)
+}
+
+/// Starts `command` as a child whose stderr is forwarded and remembered.
 fn spawn(
     name: &'static str,
-    args: Vec<String>,
+    command: std::io::Result<Command>,
     prefix: &ServicePrefix,
     events: &mpsc::Sender<Event>,
 ) -> std::io::Result<Supervised> {
-    let exe = std::env::current_exe()?;
-    let mut child: Child = Command::new(exe)
-        .args(&args)
+    let mut child: Child = command?
         .env(PREFIX_ENV, prefix.as_str())
         .stdin(Stdio::null())
         .stdout(Stdio::inherit())
@@ -107,7 +112,16 @@ pub fn run(args: RunArgs) -> ExitCode {
     };
     // Shared memory that crashed runs left behind would otherwise linger.
     services::remove_dead_nodes();
-    let prefix = ServicePrefix::unique();
+    let prefix = match args.run_id.as_deref().map(ServicePrefix::new).transpose() {
+        Ok(p) => p.unwrap_or_else(ServicePrefix::unique),
+        Err(e) => {
+            eprintln!("error: --run-id: {e}");
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+    };
+    if !args.quiet {
+        eprintln!("run {prefix}: attach another renderer with `wcsph render --prefix {prefix}`");
+    }
     let with_rigid = !scene.body.is_empty() && !args.rigid_in_process;
     let (tx, rx) = mpsc::channel();
     {
@@ -132,7 +146,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         solver_args.push("--rigid-in-process".into());
     }
     let mut running = Vec::new();
-    match spawn("solver", solver_args, &prefix, &tx) {
+    match spawn("solver", this_binary(solver_args), &prefix, &tx) {
         Ok(s) => running.push(s),
         Err(e) => {
             eprintln!("error: cannot start the fluid process: {e}");
@@ -142,7 +156,7 @@ pub fn run(args: RunArgs) -> ExitCode {
     if with_rigid {
         match spawn(
             "rigid",
-            role_args("rigid", &scene_path, &args.common.set),
+            this_binary(role_args("rigid", &scene_path, &args.common.set)),
             &prefix,
             &tx,
         ) {
@@ -154,6 +168,14 @@ pub fn run(args: RunArgs) -> ExitCode {
                 }
                 return ExitCode::FAILURE;
             }
+        }
+    }
+
+    if let Some(command) = renderer_command(&args) {
+        // A renderer that cannot start costs the run nothing: it goes on.
+        match spawn(RENDERER, command, &prefix, &tx) {
+            Ok(s) => running.push(s),
+            Err(e) => eprintln!("warning: cannot start the renderer: {e}; the simulation goes on"),
         }
     }
 
@@ -200,6 +222,20 @@ pub fn run(args: RunArgs) -> ExitCode {
                     }
                     Err(_) => false,
                 };
+                if name == RENDERER {
+                    // The renderer may be closed (or fail) without stopping the run.
+                    if !ok && !interrupted {
+                        eprintln!(
+                            "warning: the renderer {}; the simulation goes on{}",
+                            status.as_ref().map(|s| describe(*s)).unwrap_or_default(),
+                            tail_text(&p)
+                        );
+                    }
+                    continue;
+                }
+                if running.len() == 1 && running[0].name == RENDERER && !interrupted && ok {
+                    eprintln!("the simulation has finished; waiting for the renderer to close");
+                }
                 if !ok && failure.is_none() {
                     let how = match status {
                         Ok(s) => describe(s),
@@ -234,6 +270,69 @@ pub fn run(args: RunArgs) -> ExitCode {
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// The name the renderer runs under.
+const RENDERER: &str = "renderer";
+
+fn tail_text(p: &Supervised) -> String {
+    let tail: Vec<String> = p.tail.lock().expect("tail lock").iter().cloned().collect();
+    if tail.is_empty() {
+        String::new()
+    } else {
+        format!("; its last error output:\n  {}", tail.join("\n  "))
+    }
+}
+
+/// Whether a window can open here: a display server is named.
+fn display_exists() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
+}
+
+/// The renderer process the run asks for, if any.
+fn renderer_command(args: &RunArgs) -> Option<std::io::Result<Command>> {
+    let headless = match &args.renderer {
+        RendererChoice::None => return None,
+        RendererChoice::Command(line) => {
+            let mut c = Command::new("sh");
+            c.args(["-c", line]);
+            return Some(Ok(c));
+        }
+        RendererChoice::Auto => !display_exists(),
+        RendererChoice::Window => false,
+        RendererChoice::Headless => true,
+    };
+    let mut a = vec!["render".to_string()];
+    let mut command = this_binary(Vec::new());
+    if headless {
+        a.push("--headless".into());
+        let out = args.view.out.clone().unwrap_or_else(|| {
+            args.export
+                .as_ref()
+                .map(|e| e.join("frames"))
+                .unwrap_or_else(|| PathBuf::from("out/frames"))
+        });
+        a.extend(["--out".into(), out.display().to_string()]);
+    }
+    if let Some((w, h)) = args.view.size {
+        a.extend(["--size".into(), format!("{w}x{h}")]);
+    }
+    if let Some(n) = args.view.frames {
+        a.extend(["--frames".into(), n.to_string()]);
+    }
+    if let Some(v) = &args.view.view {
+        a.extend(["--view".into(), v.clone()]);
+    }
+    if let Ok(c) = command.as_mut() {
+        c.args(a);
+        // Mesa's Vulkan loader complains on every start without a runtime folder.
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+    }
+    Some(command)
 }
 
 fn describe(status: std::process::ExitStatus) -> String {

@@ -4,7 +4,8 @@
 //! - [`scene`]: the scene file format (TOML, parsed with serde) and its validation;
 //! - [`messages`]: the `#[repr(C)]` layouts sent over iceoryx2 shared memory;
 //! - [`services`]: the iceoryx2 service names, under a per-run prefix;
-//! - [`units`]: units and conventions (SI, y up, gravity along -y by default).
+//! - [`units`]: units and conventions (SI, y up, gravity along -y by default);
+//! - [`view`]: the static scene description renderers draw (meshes, camera, light).
 //!
 //! A renderer or exporter written by someone else needs only this crate and
 //! `docs/protocol.md`.
@@ -15,3 +16,4 @@ pub mod messages;
 pub mod scene;
 pub mod services;
 pub mod units;
+pub mod view;

@@ -100,12 +100,34 @@ pub struct PosesHeader {
     pub count: u64,
 }
 
+/// User header of the scene description: the payload is `bytes` bytes of UTF-8
+/// TOML text in the layout of `common::view::SceneDescription`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("wcsph::DescriptionHeader")]
+#[repr(C)]
+pub struct DescriptionHeader {
+    /// [`PROTOCOL_VERSION`] of the publisher.
+    pub protocol: u32,
+    /// `common::view::DESCRIPTION_VERSION` of the text.
+    pub version: u32,
+    /// Length of the payload, bytes.
+    pub bytes: u64,
+}
+
 /// Protocol version, bumped on any change to a layout or a service name.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn description_header_layout_matches_the_protocol_page() {
+        // docs/protocol.md: 16 bytes, alignment 8.
+        assert_eq!(std::mem::size_of::<DescriptionHeader>(), 16);
+        assert_eq!(std::mem::align_of::<DescriptionHeader>(), 8);
+        assert_eq!(std::mem::offset_of!(DescriptionHeader, bytes), 8);
+    }
 
     #[test]
     fn fluid_particle_matches_ply_vertex_layout() {

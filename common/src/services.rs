@@ -10,7 +10,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 
 use crate::messages::{
-    BodyForce, BodyState, FluidParticle, ForcesHeader, FrameHeader, PosesHeader,
+    BodyForce, BodyState, DescriptionHeader, FluidParticle, ForcesHeader, FrameHeader, PosesHeader,
 };
 
 /// The fluid-frame service as a port factory.
@@ -19,6 +19,8 @@ pub type FluidFrames = PortFactory<ipc::Service, [FluidParticle], FrameHeader>;
 pub type BodyForces = PortFactory<ipc::Service, [BodyForce], ForcesHeader>;
 /// The coupling's pose service (rigid process to solver, renderer and others).
 pub type BodyPoses = PortFactory<ipc::Service, [BodyState], PosesHeader>;
+/// The scene description service (solver to renderers).
+pub type SceneDescriptions = PortFactory<ipc::Service, [u8], DescriptionHeader>;
 /// An event service that wakes the receiver of a pub-sub service.
 pub type Wakeup = EventFactory<ipc::Service>;
 
@@ -123,6 +125,25 @@ pub fn open_body_poses(
         .max_subscribers(8)
         .history_size(1)
         .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
+}
+
+/// Opens or creates the run's scene description service: one publisher (the
+/// solver), eight subscribers, the one description kept for late subscribers.
+pub fn open_scene_description(
+    node: &Node<ipc::Service>,
+    prefix: &ServicePrefix,
+) -> Result<SceneDescriptions, String> {
+    let name = prefix.scene_description();
+    node.service_builder(&service_name(&name)?)
+        .publish_subscribe::<[u8]>()
+        .user_header::<DescriptionHeader>()
+        .max_publishers(1)
+        .max_subscribers(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(1)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
@@ -236,6 +257,12 @@ impl ServicePrefix {
     /// process's ports exist).
     pub fn body_poses_ready(&self) -> String {
         format!("{}/coupling/poses/ready", self.0)
+    }
+
+    /// Publish-subscribe service carrying the static scene description:
+    /// payload `[u8]` (TOML text), user header `DescriptionHeader`.
+    pub fn scene_description(&self) -> String {
+        format!("{}/scene/description", self.0)
     }
 
     /// Node name of a role (`solver`, `rigid`, `renderer`) in this run.

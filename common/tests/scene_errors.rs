@@ -274,3 +274,31 @@ fn bad_bodies_are_named_with_what_they_need() {
     let e = error(&format!("{ok}\n[coupling]\nsubsteps = 0\n"));
     assert_eq!(e.key, "coupling.substeps", "{e}");
 }
+
+#[test]
+fn bad_render_settings_are_named_with_what_is_allowed() {
+    let cases = [
+        ("fov = 0.5", "render.fov", "between 1 and 170"),
+        (
+            "light_direction = [0.0, 0.0, 0.0]",
+            "render.light_direction",
+            "must not be zero",
+        ),
+        (
+            "water_colour = [0.1, 2.0, 0.3]",
+            "render.water_colour",
+            "in [0, 1]",
+        ),
+        ("absorption = [1.0, -1.0, 1.0]", "render.absorption", ">= 0"),
+        ("smoothing = -1.0", "render.smoothing", ">= 0"),
+    ];
+    for (line, key, message) in cases {
+        let e = error(&format!("{GOOD}\n[render]\n{line}\n"));
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.message.contains(message), "{e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    let e = error(&format!("{GOOD}\n[render]\nshadow = false\n"));
+    assert_eq!(e.kind, SceneErrorKind::UnknownKey);
+    assert!(e.to_string().contains("shadows"), "{e}");
+}

@@ -1,5 +1,25 @@
-//! wcsph-renderer: the wgpu renderer process (issue 4).
+//! The wgpu renderer: screen-space water (sphere-impostor depth, bilateral depth
+//! smoothing, normals from depth, additive thickness) composited with the
+//! Fresnel-Schlick term over an opaque scene lit by Phong with soft shadows
+//! (the thesis's Algorithm 3.2, eqs. 2-4 and 10).
 //!
-//! It will subscribe to the fluid frames of `docs/protocol.md` and draw
-//! screen-space water (Fresnel, Phong, Beer-Lambert thickness, soft shadows).
-//! Until then `wcsph run --renderer none` is the only choice.
+//! It reads only what `common` defines: the scene description, fluid frames and
+//! body poses. [`Renderer`] draws one frame into any target; the headless and
+//! windowed front ends feed it from the run's iceoryx2 services.
+
+pub mod camera;
+pub mod feed;
+pub mod geometry;
+pub mod globals;
+pub mod gpu;
+pub mod headless;
+pub mod image;
+pub mod pipelines;
+pub mod renderer;
+pub mod window;
+
+pub use camera::CameraState;
+pub use globals::DebugView;
+pub use gpu::{Gpu, GpuError};
+pub use image::{Image, Offscreen};
+pub use renderer::{FrameInput, Pass, Renderer};

@@ -47,6 +47,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
             duration: 1.0,
             fps: 60.0,
         },
+        render: Default::default(),
         base_dir: Default::default(),
     }
 }

@@ -131,6 +131,8 @@ fn a_run_exports_every_frame_and_prints_a_summary() {
     let out = wcsph()
         .args([
             "run",
+            "--renderer",
+            "none",
             "scenes/dam_break.toml",
             "--set",
             "spacing=0.01",
@@ -174,6 +176,8 @@ fn ctrl_c_stops_cleanly_with_frames_intact() {
     let mut child = wcsph()
         .args([
             "run",
+            "--renderer",
+            "none",
             "scenes/dam_break.toml",
             "--set",
             "spacing=0.01",
@@ -317,6 +321,8 @@ fn a_failing_fluid_process_is_named_with_its_error_output() {
     let out = wcsph()
         .args([
             "run",
+            "--renderer",
+            "none",
             "scenes/dam_break.toml",
             "--quiet",
             "--set",

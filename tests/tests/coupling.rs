@@ -51,6 +51,8 @@ fn run(name: &str, scene: &str, extra: &[&str]) -> PathBuf {
         .current_dir(root())
         .args([
             "run",
+            "--renderer",
+            "none",
             path.to_str().unwrap(),
             "--quiet",
             "--export",
@@ -277,6 +279,8 @@ fn start_run(name: &str, scene: &str, frames: usize) -> (std::process::Child, Pa
         .current_dir(root())
         .args([
             "run",
+            "--renderer",
+            "none",
             path.to_str().unwrap(),
             "--quiet",
             "--export",

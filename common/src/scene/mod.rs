@@ -8,10 +8,12 @@ mod error;
 pub mod files;
 pub mod formula;
 mod load;
+mod render;
 mod validate;
 
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{Override, load_scene, parse_scene};
+pub use render::RenderSettings;
 
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -50,6 +52,9 @@ pub struct Scene {
     pub coupling: Coupling,
     #[serde(default)]
     pub output: Output,
+    /// How renderers draw the scene (camera, light, water, shadows).
+    #[serde(default)]
+    pub render: RenderSettings,
     /// Folder of the scene file; relative paths (images, meshes) resolve against it.
     #[serde(skip)]
     pub base_dir: PathBuf,

@@ -349,7 +349,58 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
         k.timeout,
         "seconds to wait for the other process each step",
     );
+    check_render(&mut c, &scene.render);
     c.issues
+}
+
+fn check_render(c: &mut Checker, r: &super::RenderSettings) {
+    let path = |k: &str| key(&["render", k]);
+    if let Some(e) = r.camera_eye {
+        c.finite(path("camera_eye"), &e);
+    }
+    if let Some(t) = r.camera_target {
+        c.finite(path("camera_target"), &t);
+        if let Some(e) = r.camera_eye
+            && e == t
+        {
+            c.fail(path("camera_target"), "must differ from `camera_eye`");
+        }
+    }
+    if c.finite(path("fov"), &[r.fov]) && !(1.0..=170.0).contains(&r.fov) {
+        c.fail(path("fov"), "must be between 1 and 170 degrees");
+    }
+    let d = r.light_direction;
+    if c.finite(path("light_direction"), &d) && d.iter().all(|v| *v == 0.0) {
+        c.fail(
+            path("light_direction"),
+            "must not be zero: the direction the light travels, e.g. [0.3, -1, -0.4]",
+        );
+    }
+    c.non_negative(
+        path("shadow_softness"),
+        r.shadow_softness,
+        "the shadow filter radius in texels; 0 gives hard shadows",
+    );
+    c.non_negative(
+        path("smoothing"),
+        r.smoothing,
+        "the depth filter radius in particle radii; 0 turns smoothing off",
+    );
+    for (name, colour) in [
+        ("water_colour", r.water_colour),
+        ("sky_colour", r.sky_colour),
+        ("horizon_colour", r.horizon_colour),
+    ] {
+        if c.finite(path(name), &colour) && colour.iter().any(|v| !(0.0..=1.0).contains(v)) {
+            c.fail(path(name), "each channel must be in [0, 1] (linear RGB)");
+        }
+    }
+    if c.finite(path("absorption"), &r.absorption) && r.absorption.iter().any(|v| *v < 0.0) {
+        c.fail(
+            path("absorption"),
+            "must be >= 0 per channel (1/m); 0 makes the water clear",
+        );
+    }
 }
 
 /// Axis names a body's `locked` list may hold.

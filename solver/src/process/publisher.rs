@@ -2,16 +2,19 @@
 //! payload `[FluidParticle]`, header `FrameHeader`). Publishing never blocks:
 //! a slow subscriber loses old frames, not the solver's time.
 
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
-use common::messages::{FluidParticle, FrameHeader};
+use common::messages::{DescriptionHeader, FluidParticle, FrameHeader, PROTOCOL_VERSION};
 use common::services::{self, ServicePrefix};
+use common::view::{DESCRIPTION_VERSION, SceneDescription};
 
 pub struct FramePublisher {
     publisher: iceoryx2::port::publisher::Publisher<ipc::Service, [FluidParticle], FrameHeader>,
     // Keeps the service and node alive as long as the publisher.
     _service: services::FluidFrames,
     _node: Node<ipc::Service>,
+    description: Option<DescriptionPublisher>,
 }
 
 impl FramePublisher {
@@ -38,7 +41,14 @@ impl FramePublisher {
             publisher,
             _service: service,
             _node: node,
+            description: None,
         })
+    }
+
+    /// Keeps the run's scene description published alongside the frames.
+    pub fn with_description(mut self, description: DescriptionPublisher) -> Self {
+        self.description = Some(description);
+        self
     }
 
     /// Sends one frame.
@@ -52,11 +62,63 @@ impl FramePublisher {
                     particles.len()
                 )
             })?;
+        if let Some(d) = &self.description {
+            d.refresh();
+        }
         *sample.user_header_mut() = header;
         let sample = sample.write_from_slice(particles);
         sample
             .send()
             .map_err(|e| format!("iceoryx2: cannot send a frame: {e:?}"))?;
         Ok(())
+    }
+}
+
+/// Publishes the run's scene description once (service `<prefix>/scene/description`);
+/// iceoryx2 keeps it for renderers that subscribe later, while this lives.
+pub struct DescriptionPublisher {
+    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, [u8], DescriptionHeader>,
+    _service: services::SceneDescriptions,
+    _node: Node<ipc::Service>,
+}
+
+impl DescriptionPublisher {
+    pub fn publish(prefix: &ServicePrefix, description: &SceneDescription) -> Result<Self, String> {
+        let text = description.to_toml()?;
+        let node = services::node()?;
+        let service = services::open_scene_description(&node, prefix)?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(text.len().max(1))
+            .create()
+            .map_err(|e| {
+                format!(
+                    "iceoryx2: cannot create the publisher for {}: {e:?}",
+                    prefix.scene_description()
+                )
+            })?;
+        let mut sample = publisher
+            .loan_slice_uninit(text.len())
+            .map_err(|e| format!("iceoryx2: cannot loan the scene description: {e:?}"))?;
+        *sample.user_header_mut() = DescriptionHeader {
+            protocol: PROTOCOL_VERSION,
+            version: DESCRIPTION_VERSION,
+            bytes: text.len() as u64,
+        };
+        sample
+            .write_from_slice(text.as_bytes())
+            .send()
+            .map_err(|e| format!("iceoryx2: cannot send the scene description: {e:?}"))?;
+        Ok(Self {
+            publisher,
+            _service: service,
+            _node: node,
+        })
+    }
+
+    /// Hands the description to subscribers that connected since the last call
+    /// (iceoryx2 delivers history when the publisher updates its connections).
+    pub fn refresh(&self) {
+        let _ = self.publisher.update_connections();
     }
 }

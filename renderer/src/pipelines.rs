@@ -1,0 +1,378 @@
+//! The render pipelines of the passes and the bind group layouts they share.
+
+use crate::geometry::Vertex;
+
+pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub const LINEAR_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+pub const THICKNESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+
+const GLOBALS: &str = include_str!("shaders/globals.wgsl");
+const SHADOW_LOOKUP: &str = include_str!("shaders/shadow_lookup.wgsl");
+const MESH: &str = include_str!("shaders/mesh.wgsl");
+const PARTICLES: &str = include_str!("shaders/particles.wgsl");
+const SMOOTH: &str = include_str!("shaders/smooth.wgsl");
+const COMPOSITE: &str = include_str!("shaders/composite.wgsl");
+
+/// A fluid particle as an instance: its position, the first 12 of its 32 bytes.
+pub const PARTICLE_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: std::mem::size_of::<common::messages::FluidParticle>() as u64,
+    step_mode: wgpu::VertexStepMode::Instance,
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+};
+
+pub struct Layouts {
+    pub globals: wgpu::BindGroupLayout,
+    pub shadow_read: wgpu::BindGroupLayout,
+    pub smooth_input: wgpu::BindGroupLayout,
+    pub composite_inputs: wgpu::BindGroupLayout,
+}
+
+fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn sampler_entry(binding: u32, ty: wgpu::SamplerBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Sampler(ty),
+        count: None,
+    }
+}
+
+const UNFILTERED: wgpu::TextureSampleType = wgpu::TextureSampleType::Float { filterable: false };
+
+impl Layouts {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        Self {
+            globals: layout(
+                "globals",
+                &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                }],
+            ),
+            shadow_read: layout(
+                "shadow read",
+                &[
+                    texture_entry(0, wgpu::TextureSampleType::Depth),
+                    sampler_entry(1, wgpu::SamplerBindingType::Comparison),
+                ],
+            ),
+            smooth_input: layout("smooth input", &[texture_entry(0, UNFILTERED)]),
+            composite_inputs: layout(
+                "composite inputs",
+                &[
+                    texture_entry(0, wgpu::TextureSampleType::Float { filterable: true }),
+                    texture_entry(1, UNFILTERED),
+                    texture_entry(2, UNFILTERED),
+                    texture_entry(3, UNFILTERED),
+                    sampler_entry(4, wgpu::SamplerBindingType::Filtering),
+                    texture_entry(5, wgpu::TextureSampleType::Depth),
+                ],
+            ),
+        }
+    }
+}
+
+/// Every pipeline; those of passes a scene does not ask for are `None`.
+pub struct Pipelines {
+    pub shadow_mesh: Option<wgpu::RenderPipeline>,
+    pub shadow_particles: Option<wgpu::RenderPipeline>,
+    pub sky: wgpu::RenderPipeline,
+    pub mesh: wgpu::RenderPipeline,
+    pub thickness: Option<wgpu::RenderPipeline>,
+    pub fluid_depth: wgpu::RenderPipeline,
+    pub smooth_horizontal: Option<wgpu::RenderPipeline>,
+    pub smooth_vertical: Option<wgpu::RenderPipeline>,
+    pub composite: wgpu::RenderPipeline,
+    pub shadow_map_view: wgpu::RenderPipeline,
+}
+
+struct Builder<'a> {
+    device: &'a wgpu::Device,
+}
+
+struct Spec<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    module: &'a wgpu::ShaderModule,
+    vs: &'a str,
+    fs: Option<&'a str>,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    targets: &'a [Option<wgpu::ColorTargetState>],
+    depth: Option<wgpu::DepthStencilState>,
+    cull: Option<wgpu::Face>,
+}
+
+fn depth_state(write: bool, compare: wgpu::CompareFunction, bias: bool) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: if bias {
+            wgpu::DepthBiasState {
+                constant: 2,
+                slope_scale: 2.0,
+                clamp: 0.0,
+            }
+        } else {
+            Default::default()
+        },
+    }
+}
+
+fn target(
+    format: wgpu::TextureFormat,
+    blend: Option<wgpu::BlendState>,
+) -> Option<wgpu::ColorTargetState> {
+    Some(wgpu::ColorTargetState {
+        format,
+        blend,
+        write_mask: wgpu::ColorWrites::ALL,
+    })
+}
+
+impl Builder<'_> {
+    fn module(&self, label: &str, parts: &[&str]) -> wgpu::ShaderModule {
+        self.device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(parts.concat().into()),
+            })
+    }
+
+    fn layout(&self, groups: &[&wgpu::BindGroupLayout]) -> wgpu::PipelineLayout {
+        let groups: Vec<Option<&wgpu::BindGroupLayout>> = groups.iter().map(|g| Some(*g)).collect();
+        self.device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: None,
+                bind_group_layouts: &groups,
+                immediate_size: 0,
+            })
+    }
+
+    fn build(&self, s: Spec<'_>) -> wgpu::RenderPipeline {
+        self.device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(s.label),
+                layout: Some(s.layout),
+                vertex: wgpu::VertexState {
+                    module: s.module,
+                    entry_point: Some(s.vs),
+                    compilation_options: Default::default(),
+                    buffers: s.buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: s.cull,
+                    ..Default::default()
+                },
+                depth_stencil: s.depth,
+                multisample: Default::default(),
+                fragment: s.fs.map(|fs| wgpu::FragmentState {
+                    module: s.module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: s.targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+    }
+}
+
+/// The passes a scene asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Enabled {
+    pub shadows: bool,
+    pub thickness: bool,
+    pub smoothing: bool,
+}
+
+impl Pipelines {
+    pub fn new(
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        output_format: wgpu::TextureFormat,
+        enabled: Enabled,
+    ) -> Self {
+        let b = Builder { device };
+        let mesh_module = b.module("mesh", &[GLOBALS, SHADOW_LOOKUP, MESH]);
+        let particle_module = b.module("particles", &[GLOBALS, PARTICLES]);
+        let composite_module = b.module("composite", &[GLOBALS, SHADOW_LOOKUP, COMPOSITE]);
+        let only_globals = b.layout(&[&layouts.globals]);
+        let lit = b.layout(&[&layouts.globals, &layouts.shadow_read]);
+        let composite_layout = b.layout(&[
+            &layouts.globals,
+            &layouts.shadow_read,
+            &layouts.composite_inputs,
+        ]);
+        let mesh_buffers = [Some(Vertex::LAYOUT)];
+        let particle_buffers = [Some(PARTICLE_LAYOUT)];
+        let colour = [target(COLOUR_FORMAT, None)];
+        let linear_depth = [target(LINEAR_DEPTH_FORMAT, None)];
+        let cull = Some(wgpu::Face::Back);
+
+        let shadow_mesh = enabled.shadows.then(|| {
+            b.build(Spec {
+                label: "shadow: solids",
+                layout: &only_globals,
+                module: &mesh_module,
+                vs: "vs_shadow",
+                fs: None,
+                buffers: &mesh_buffers,
+                targets: &[],
+                depth: Some(depth_state(true, wgpu::CompareFunction::Less, true)),
+                cull,
+            })
+        });
+        let shadow_particles = enabled.shadows.then(|| {
+            b.build(Spec {
+                label: "shadow: particles",
+                layout: &only_globals,
+                module: &particle_module,
+                vs: "vs_light",
+                fs: Some("fs_shadow"),
+                buffers: &particle_buffers,
+                targets: &[],
+                depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
+                cull: None,
+            })
+        });
+        let sky = b.build(Spec {
+            label: "sky",
+            layout: &lit,
+            module: &mesh_module,
+            vs: "vs_sky",
+            fs: Some("fs_sky"),
+            buffers: &[],
+            targets: &colour,
+            depth: Some(depth_state(false, wgpu::CompareFunction::Always, false)),
+            cull: None,
+        });
+        let mesh = b.build(Spec {
+            label: "solids",
+            layout: &lit,
+            module: &mesh_module,
+            vs: "vs_main",
+            fs: Some("fs_main"),
+            buffers: &mesh_buffers,
+            targets: &colour,
+            depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
+            cull,
+        });
+        let additive = wgpu::BlendState {
+            color: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::One,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+            alpha: wgpu::BlendComponent::OVER,
+        };
+        let thickness = enabled.thickness.then(|| {
+            b.build(Spec {
+                label: "thickness",
+                layout: &only_globals,
+                module: &particle_module,
+                vs: "vs_camera",
+                fs: Some("fs_thickness"),
+                buffers: &particle_buffers,
+                targets: &[target(THICKNESS_FORMAT, Some(additive))],
+                depth: Some(depth_state(false, wgpu::CompareFunction::Less, false)),
+                cull: None,
+            })
+        });
+        let fluid_depth = b.build(Spec {
+            label: "fluid depth",
+            layout: &only_globals,
+            module: &particle_module,
+            vs: "vs_camera",
+            fs: Some("fs_depth"),
+            buffers: &particle_buffers,
+            targets: &linear_depth,
+            depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
+            cull: None,
+        });
+        let (smooth_horizontal, smooth_vertical) = if enabled.smoothing {
+            let module = b.module("smooth", &[GLOBALS, SMOOTH]);
+            let layout = b.layout(&[&layouts.globals, &layouts.smooth_input]);
+            let pass = |label, fs| {
+                b.build(Spec {
+                    label,
+                    layout: &layout,
+                    module: &module,
+                    vs: "vs_fullscreen",
+                    fs: Some(fs),
+                    buffers: &[],
+                    targets: &linear_depth,
+                    depth: None,
+                    cull: None,
+                })
+            };
+            (
+                Some(pass("smooth depth: horizontal", "fs_horizontal")),
+                Some(pass("smooth depth: vertical", "fs_vertical")),
+            )
+        } else {
+            (None, None)
+        };
+        let output = [target(output_format, None)];
+        let composite = b.build(Spec {
+            label: "composite",
+            layout: &composite_layout,
+            module: &composite_module,
+            vs: "vs_fullscreen",
+            fs: Some("fs_main"),
+            buffers: &[],
+            targets: &output,
+            depth: None,
+            cull: None,
+        });
+        let shadow_map_view = b.build(Spec {
+            label: "shadow map view",
+            layout: &composite_layout,
+            module: &composite_module,
+            vs: "vs_fullscreen",
+            fs: Some("fs_shadow_map"),
+            buffers: &[],
+            targets: &output,
+            depth: None,
+            cull: None,
+        });
+        Self {
+            shadow_mesh,
+            shadow_particles,
+            sky,
+            mesh,
+            thickness,
+            fluid_depth,
+            smooth_horizontal,
+            smooth_vertical,
+            composite,
+            shadow_map_view,
+        }
+    }
+}

@@ -1,0 +1,605 @@
+//! The renderer: the passes of a frame, read top to bottom as the thesis's
+//! Algorithm 3.2 reads. Shadow map, opaque scene, thickness, water depth,
+//! depth smoothing, composite; a pass the scene does not ask for is not built
+//! and not run.
+
+use std::time::{Duration, Instant};
+
+use wgpu::util::DeviceExt;
+
+use common::messages::{BodyState, FluidParticle};
+use common::view::SceneDescription;
+
+use crate::camera::{CameraState, LightFrame};
+use crate::geometry::Solids;
+use crate::globals::{DebugView, Globals, PassSwitches};
+use crate::gpu::Gpu;
+use crate::pipelines::{
+    COLOUR_FORMAT, DEPTH_FORMAT, Enabled, LINEAR_DEPTH_FORMAT, Layouts, Pipelines, THICKNESS_FORMAT,
+};
+
+/// Texels along a side of the shadow map.
+pub const SHADOW_MAP_SIZE: u32 = 2048;
+
+/// A pass of the frame, in the order they run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    Shadow,
+    Opaque,
+    Thickness,
+    FluidDepth,
+    SmoothDepth,
+    Composite,
+}
+
+impl Pass {
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Shadow => "shadow map",
+            Pass::Opaque => "opaque scene",
+            Pass::Thickness => "thickness",
+            Pass::FluidDepth => "water depth",
+            Pass::SmoothDepth => "depth smoothing",
+            Pass::Composite => "composite",
+        }
+    }
+}
+
+/// The per-frame input: the latest particles and body poses.
+pub struct FrameInput<'a> {
+    pub particles: &'a [FluidParticle],
+    pub bodies: &'a [BodyState],
+}
+
+fn texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: size.0.max(1),
+                height: size.1.max(1),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
+const ATTACH_AND_READ: wgpu::TextureUsages =
+    wgpu::TextureUsages::RENDER_ATTACHMENT.union(wgpu::TextureUsages::TEXTURE_BINDING);
+
+/// The screen-sized buffers between passes.
+struct Targets {
+    size: (u32, u32),
+    scene_colour: wgpu::TextureView,
+    scene_depth: wgpu::TextureView,
+    raw_depth: wgpu::TextureView,
+    /// Between the two smoothing directions, and the result (with smoothing on).
+    smooth_tmp: Option<(wgpu::TextureView, wgpu::TextureView)>,
+    thickness: Option<wgpu::TextureView>,
+    smooth_h_group: Option<wgpu::BindGroup>,
+    smooth_v_group: Option<wgpu::BindGroup>,
+    composite_group: wgpu::BindGroup,
+}
+
+pub struct Renderer {
+    desc: SceneDescription,
+    enabled: Enabled,
+    layouts: Layouts,
+    pipelines: Pipelines,
+    globals: wgpu::Buffer,
+    globals_group: wgpu::BindGroup,
+    shadow_map: wgpu::TextureView,
+    shadow_read_group: wgpu::BindGroup,
+    linear_sampler: wgpu::Sampler,
+    solids: Solids,
+    vertex_buffer: wgpu::Buffer,
+    index_buffer: wgpu::Buffer,
+    static_indices: u32,
+    particles: wgpu::Buffer,
+    particle_count: u32,
+    targets: Targets,
+    light: LightFrame,
+    pub camera: CameraState,
+    pub debug: DebugView,
+}
+
+impl Renderer {
+    /// A renderer for `desc` drawing into targets of `output_format` and `size`.
+    pub fn new(
+        gpu: &Gpu,
+        desc: SceneDescription,
+        output_format: wgpu::TextureFormat,
+        size: (u32, u32),
+    ) -> Self {
+        let device = &gpu.device;
+        let enabled = Enabled {
+            shadows: desc.shadows,
+            thickness: desc.water.thickness,
+            smoothing: desc.water.smoothing > 0.0,
+        };
+        let layouts = Layouts::new(device);
+        let pipelines = Pipelines::new(device, &layouts, output_format, enabled);
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let globals_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &layouts.globals,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
+        });
+        // Without shadows, a 1x1 map stands in for the bindings.
+        let shadow_size = if enabled.shadows { SHADOW_MAP_SIZE } else { 1 };
+        let shadow_map = texture(
+            device,
+            "shadow map",
+            (shadow_size, shadow_size),
+            DEPTH_FORMAT,
+            ATTACH_AND_READ,
+        );
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let shadow_read_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow read"),
+            layout: &layouts.shadow_read,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&shadow_map),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
+        let linear_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("linear"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            ..Default::default()
+        });
+        let solids = Solids::new(&desc);
+        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("solids: vertices"),
+            contents: bytemuck::cast_slice(&solids.vertices),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        });
+        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("solids: indices"),
+            contents: bytemuck::cast_slice(&solids.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let static_indices = solids.static_index_count(&desc);
+        let particles = particle_buffer(device, 1024);
+        let camera = CameraState::from_description(&desc);
+        let light = LightFrame::new(&desc);
+        let targets = Targets::new(
+            device,
+            &layouts,
+            enabled,
+            size,
+            &linear_sampler,
+            &shadow_map,
+        );
+        Self {
+            desc,
+            enabled,
+            layouts,
+            pipelines,
+            globals,
+            globals_group,
+            shadow_map,
+            shadow_read_group,
+            linear_sampler,
+            solids,
+            vertex_buffer,
+            index_buffer,
+            static_indices,
+            particles,
+            particle_count: 0,
+            targets,
+            light,
+            camera,
+            debug: DebugView::Final,
+        }
+    }
+
+    pub fn description(&self) -> &SceneDescription {
+        &self.desc
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        self.targets.size
+    }
+
+    /// Re-creates the screen-sized buffers for a new output size.
+    pub fn resize(&mut self, gpu: &Gpu, size: (u32, u32)) {
+        if size != self.targets.size && size.0 > 0 && size.1 > 0 {
+            self.targets = Targets::new(
+                &gpu.device,
+                &self.layouts,
+                self.enabled,
+                size,
+                &self.linear_sampler,
+                &self.shadow_map,
+            );
+        }
+    }
+
+    /// The passes a frame runs, in order.
+    pub fn passes(&self) -> Vec<Pass> {
+        let mut passes = Vec::new();
+        if self.enabled.shadows {
+            passes.push(Pass::Shadow);
+        }
+        passes.push(Pass::Opaque);
+        if self.enabled.thickness {
+            passes.push(Pass::Thickness);
+        }
+        passes.push(Pass::FluidDepth);
+        if self.enabled.smoothing {
+            passes.push(Pass::SmoothDepth);
+        }
+        passes.push(Pass::Composite);
+        passes
+    }
+
+    /// Uploads the frame's particles and body poses.
+    pub fn update(&mut self, gpu: &Gpu, frame: &FrameInput<'_>) {
+        let bytes = particle_bytes(frame.particles);
+        if bytes.len() as u64 > self.particles.size() {
+            let capacity = frame.particles.len().next_power_of_two();
+            self.particles = particle_buffer(&gpu.device, capacity);
+        }
+        if !bytes.is_empty() {
+            gpu.queue.write_buffer(&self.particles, 0, bytes);
+        }
+        self.particle_count = frame.particles.len() as u32;
+        if self.solids.has_bodies() && !frame.bodies.is_empty() {
+            let (offset, vertices) = self.solids.place_bodies(frame.bodies);
+            gpu.queue
+                .write_buffer(&self.vertex_buffer, offset, vertices);
+        }
+    }
+
+    fn write_globals(&self, gpu: &Gpu) {
+        let globals = Globals::new(
+            &self.desc,
+            &self.camera,
+            &self.light,
+            self.targets.size,
+            &PassSwitches {
+                shadows: self.enabled.shadows,
+                thickness: self.enabled.thickness,
+                shadow_map_size: SHADOW_MAP_SIZE,
+            },
+            self.debug,
+        );
+        gpu.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+    }
+
+    /// Draws the current frame into `output` (of the output format and size).
+    pub fn render(&self, gpu: &Gpu, output: &wgpu::TextureView) {
+        self.write_globals(gpu);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        for pass in self.passes() {
+            self.encode(&mut encoder, pass, output);
+        }
+        gpu.queue.submit([encoder.finish()]);
+    }
+
+    /// Draws the frame one pass at a time, waiting for each: the time each pass
+    /// takes (on lavapipe, CPU time; on a GPU, including submission overhead).
+    pub fn render_timed(&self, gpu: &Gpu, output: &wgpu::TextureView) -> Vec<(Pass, Duration)> {
+        self.write_globals(gpu);
+        gpu.wait();
+        let mut times = Vec::new();
+        for pass in self.passes() {
+            let start = Instant::now();
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            self.encode(&mut encoder, pass, output);
+            gpu.queue.submit([encoder.finish()]);
+            gpu.wait();
+            times.push((pass, start.elapsed()));
+        }
+        times
+    }
+
+    fn draw_solids(&self, rp: &mut wgpu::RenderPass<'_>) {
+        rp.set_vertex_buffer(0, self.vertex_buffer.slice(..));
+        rp.set_index_buffer(self.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
+        let count = if self.solids.bodies_placed {
+            self.solids.indices.len() as u32
+        } else {
+            self.static_indices
+        };
+        rp.draw_indexed(0..count, 0, 0..1);
+    }
+
+    fn draw_particles(&self, rp: &mut wgpu::RenderPass<'_>) {
+        if self.particle_count > 0 {
+            rp.set_vertex_buffer(0, self.particles.slice(..));
+            rp.draw(0..6, 0..self.particle_count);
+        }
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, pass: Pass, output: &wgpu::TextureView) {
+        let t = &self.targets;
+        let p = &self.pipelines;
+        match pass {
+            Pass::Shadow => {
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[],
+                    depth_stencil_attachment: Some(depth_attachment(&self.shadow_map, true)),
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                if let Some(pl) = &p.shadow_mesh {
+                    rp.set_pipeline(pl);
+                    self.draw_solids(&mut rp);
+                }
+                if let Some(pl) = &p.shadow_particles {
+                    rp.set_pipeline(pl);
+                    self.draw_particles(&mut rp);
+                }
+            }
+            Pass::Opaque => {
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[colour_attachment(&t.scene_colour)],
+                    depth_stencil_attachment: Some(depth_attachment(&t.scene_depth, true)),
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_bind_group(1, &self.shadow_read_group, &[]);
+                rp.set_pipeline(&p.sky);
+                rp.draw(0..3, 0..1);
+                rp.set_pipeline(&p.mesh);
+                self.draw_solids(&mut rp);
+            }
+            Pass::Thickness => {
+                let (Some(pl), Some(view)) = (&p.thickness, &t.thickness) else {
+                    return;
+                };
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[colour_attachment(view)],
+                    depth_stencil_attachment: Some(depth_attachment(&t.scene_depth, false)),
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_pipeline(pl);
+                self.draw_particles(&mut rp);
+            }
+            Pass::FluidDepth => {
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[colour_attachment(&t.raw_depth)],
+                    depth_stencil_attachment: Some(depth_attachment(&t.scene_depth, false)),
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_pipeline(&p.fluid_depth);
+                self.draw_particles(&mut rp);
+            }
+            Pass::SmoothDepth => {
+                let (Some(h), Some(v), Some((tmp, out)), Some(hg), Some(vg)) = (
+                    &p.smooth_horizontal,
+                    &p.smooth_vertical,
+                    &t.smooth_tmp,
+                    &t.smooth_h_group,
+                    &t.smooth_v_group,
+                ) else {
+                    return;
+                };
+                for (pipeline, group, target) in [(h, hg, tmp), (v, vg, out)] {
+                    let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                        label: Some(pass.name()),
+                        color_attachments: &[colour_attachment(target)],
+                        ..Default::default()
+                    });
+                    rp.set_bind_group(0, &self.globals_group, &[]);
+                    rp.set_bind_group(1, group, &[]);
+                    rp.set_pipeline(pipeline);
+                    rp.draw(0..3, 0..1);
+                }
+            }
+            Pass::Composite => {
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[colour_attachment(output)],
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_bind_group(1, &self.shadow_read_group, &[]);
+                rp.set_bind_group(2, &t.composite_group, &[]);
+                rp.set_pipeline(if self.debug == DebugView::ShadowMap {
+                    &p.shadow_map_view
+                } else {
+                    &p.composite
+                });
+                rp.draw(0..3, 0..1);
+            }
+        }
+    }
+}
+
+fn colour_attachment(view: &wgpu::TextureView) -> Option<wgpu::RenderPassColorAttachment<'_>> {
+    Some(wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            store: wgpu::StoreOp::Store,
+        },
+    })
+}
+
+/// A depth attachment, cleared to the far plane or kept from the pass before.
+fn depth_attachment(
+    view: &wgpu::TextureView,
+    clear: bool,
+) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: if clear {
+                wgpu::LoadOp::Clear(1.0)
+            } else {
+                wgpu::LoadOp::Load
+            },
+            store: wgpu::StoreOp::Store,
+        }),
+        stencil_ops: None,
+    }
+}
+
+fn particle_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("particles"),
+        size: (capacity.max(1) * std::mem::size_of::<FluidParticle>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The particles' bytes as published (their layout is the instance layout).
+fn particle_bytes(particles: &[FluidParticle]) -> &[u8] {
+    // SAFETY: FluidParticle is #[repr(C)] with eight f32 fields and no padding
+    // (asserted in common's layout tests), so every byte is initialised.
+    unsafe {
+        std::slice::from_raw_parts(
+            particles.as_ptr().cast::<u8>(),
+            std::mem::size_of_val(particles),
+        )
+    }
+}
+
+impl Targets {
+    fn new(
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        enabled: Enabled,
+        size: (u32, u32),
+        linear_sampler: &wgpu::Sampler,
+        shadow_map: &wgpu::TextureView,
+    ) -> Self {
+        let scene_colour = texture(device, "scene colour", size, COLOUR_FORMAT, ATTACH_AND_READ);
+        let scene_depth = texture(
+            device,
+            "scene depth",
+            size,
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let raw_depth = texture(
+            device,
+            "water depth",
+            size,
+            LINEAR_DEPTH_FORMAT,
+            ATTACH_AND_READ,
+        );
+        let smooth_tmp = enabled.smoothing.then(|| {
+            (
+                texture(
+                    device,
+                    "smoothing: half way",
+                    size,
+                    LINEAR_DEPTH_FORMAT,
+                    ATTACH_AND_READ,
+                ),
+                texture(
+                    device,
+                    "smoothed depth",
+                    size,
+                    LINEAR_DEPTH_FORMAT,
+                    ATTACH_AND_READ,
+                ),
+            )
+        });
+        // Without the thickness pass the composite reads a 1x1 stand-in.
+        let thickness_view = texture(
+            device,
+            "thickness",
+            if enabled.thickness { size } else { (1, 1) },
+            THICKNESS_FORMAT,
+            ATTACH_AND_READ,
+        );
+        let input = |view: &wgpu::TextureView| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("smooth input"),
+                layout: &layouts.smooth_input,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(view),
+                }],
+            })
+        };
+        let smooth_h_group = smooth_tmp.as_ref().map(|_| input(&raw_depth));
+        let smooth_v_group = smooth_tmp.as_ref().map(|(tmp, _)| input(tmp));
+        let smoothed = smooth_tmp
+            .as_ref()
+            .map(|(_, out)| out)
+            .unwrap_or(&raw_depth);
+        fn view(binding: u32, v: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: wgpu::BindingResource::TextureView(v),
+            }
+        }
+        let composite_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("composite inputs"),
+            layout: &layouts.composite_inputs,
+            entries: &[
+                view(0, &scene_colour),
+                view(1, &raw_depth),
+                view(2, smoothed),
+                view(3, &thickness_view),
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(linear_sampler),
+                },
+                view(5, shadow_map),
+            ],
+        });
+        Self {
+            size,
+            scene_colour,
+            scene_depth,
+            raw_depth,
+            smooth_tmp,
+            thickness: enabled.thickness.then_some(thickness_view),
+            smooth_h_group,
+            smooth_v_group,
+            composite_group,
+        }
+    }
+}

@@ -1,0 +1,280 @@
+//! Windowed front end (winit): draws the newest frame of a run at the display's
+//! pace. Left drag orbits, right drag pans, the wheel zooms; Space pauses (keeps
+//! the frame shown); 1-6 pick the view (final, depth, smoothed depth, normals,
+//! thickness, shadow map); R resets the camera; Esc or closing the window quits.
+//! Closing the window leaves the simulation running.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+use common::services::ServicePrefix;
+
+use crate::camera::CameraState;
+use crate::feed::Feed;
+use crate::globals::DebugView;
+use crate::gpu::Gpu;
+use crate::renderer::{FrameInput, Renderer};
+
+pub struct WindowOptions {
+    pub size: (u32, u32),
+    /// Close after presenting this many frames (for tests).
+    pub frames: Option<u64>,
+    pub view: DebugView,
+    pub connect_timeout: Duration,
+}
+
+struct Open {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    gpu: Gpu,
+    renderer: Renderer,
+}
+
+struct App<'a> {
+    feed: Feed,
+    opts: &'a WindowOptions,
+    stop: &'a AtomicBool,
+    open: Option<Open>,
+    paused: bool,
+    presented: u64,
+    error: Option<String>,
+    cursor: Option<(f64, f64)>,
+    dragging: Option<MouseButton>,
+    home: Option<CameraState>,
+}
+
+/// Runs the window until it is closed. Returns the number of frames presented.
+pub fn run_window(
+    prefix: &ServicePrefix,
+    opts: &WindowOptions,
+    stop: &AtomicBool,
+) -> Result<u64, String> {
+    let event_loop = EventLoop::new()
+        .map_err(|e| format!("cannot open a window ({e}); without a display, use --headless"))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let feed = Feed::connect(prefix, opts.connect_timeout, stop)?;
+    let mut app = App {
+        feed,
+        opts,
+        stop,
+        open: None,
+        paused: false,
+        presented: 0,
+        error: None,
+        cursor: None,
+        dragging: None,
+        home: None,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| format!("window event loop: {e}"))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(app.presented),
+    }
+}
+
+impl App<'_> {
+    fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<Open, String> {
+        let attrs = Window::default_attributes()
+            .with_title(format!("wcsph: {}", self.feed.description.name))
+            .with_inner_size(winit::dpi::PhysicalSize::new(
+                self.opts.size.0,
+                self.opts.size.1,
+            ));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| format!("cannot create the window: {e}"))?,
+        );
+        let instance = wgpu::Instance::new(Gpu::instance_descriptor());
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| format!("cannot create a surface for the window: {e}"))?;
+        let gpu = Gpu::with_instance(instance, Some(&surface)).map_err(|e| e.to_string())?;
+        let size = window.inner_size();
+        let mut config = surface
+            .get_default_config(&gpu.adapter, size.width.max(1), size.height.max(1))
+            .ok_or("the window's surface is not supported by the adapter")?;
+        // The composite writes linear colour: present through an sRGB format.
+        let caps = surface.get_capabilities(&gpu.adapter);
+        if let Some(f) = caps.formats.iter().find(|f| f.is_srgb()) {
+            config.format = *f;
+        }
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        surface.configure(&gpu.device, &config);
+        let mut renderer = Renderer::new(
+            &gpu,
+            self.feed.description.clone(),
+            config.format,
+            (config.width, config.height),
+        );
+        renderer.debug = self.opts.view;
+        self.home = Some(renderer.camera);
+        Ok(Open {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+        })
+    }
+
+    fn redraw(&mut self) -> Result<(), String> {
+        let Some(o) = self.open.as_mut() else {
+            return Ok(());
+        };
+        if !self.paused && self.feed.poll()? {
+            o.renderer.update(
+                &o.gpu,
+                &FrameInput {
+                    particles: &self.feed.particles,
+                    bodies: &self.feed.bodies,
+                },
+            );
+        }
+        let frame = match o.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                o.surface.configure(&o.gpu.device, &o.config);
+                return Ok(());
+            }
+            _ => return Ok(()),
+        };
+        let view = frame.texture.create_view(&Default::default());
+        o.renderer.render(&o.gpu, &view);
+        o.window.pre_present_notify();
+        o.gpu.queue.present(frame);
+        self.presented += 1;
+        let title = match self.feed.frame {
+            Some(h) => format!(
+                "wcsph: {} - t = {:.3} s, frame {}{}{}",
+                self.feed.description.name,
+                h.t,
+                h.frame,
+                if self.paused { " (paused)" } else { "" },
+                if o.renderer.debug == DebugView::Final {
+                    String::new()
+                } else {
+                    format!(" [{}]", o.renderer.debug.name())
+                }
+            ),
+            None => format!(
+                "wcsph: {} - waiting for the first frame",
+                self.feed.description.name
+            ),
+        };
+        o.window.set_title(&title);
+        Ok(())
+    }
+}
+
+impl ApplicationHandler for App<'_> {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.open.is_none() {
+            match self.open(event_loop) {
+                Ok(o) => {
+                    o.window.request_redraw();
+                    self.open = Some(o);
+                }
+                Err(e) => {
+                    self.error = Some(e);
+                    event_loop.exit();
+                }
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        if self.stop.load(Ordering::Relaxed) {
+            event_loop.exit();
+            return;
+        }
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => {
+                if let Some(o) = self.open.as_mut()
+                    && size.width > 0
+                    && size.height > 0
+                {
+                    o.config.width = size.width;
+                    o.config.height = size.height;
+                    o.surface.configure(&o.gpu.device, &o.config);
+                    o.renderer.resize(&o.gpu, (size.width, size.height));
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = self.redraw() {
+                    self.error = Some(e);
+                    event_loop.exit();
+                    return;
+                }
+                if self.opts.frames.is_some_and(|n| self.presented >= n) {
+                    event_loop.exit();
+                    return;
+                }
+                if let Some(o) = &self.open {
+                    o.window.request_redraw();
+                }
+            }
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                let Some(o) = self.open.as_mut() else { return };
+                match event.logical_key.as_ref() {
+                    Key::Named(NamedKey::Escape) => event_loop.exit(),
+                    Key::Named(NamedKey::Space) => self.paused = !self.paused,
+                    Key::Character("r") | Key::Character("R") => {
+                        if let Some(home) = self.home {
+                            o.renderer.camera = home;
+                        }
+                    }
+                    Key::Character(c) => {
+                        if let Some(v) = c
+                            .parse::<usize>()
+                            .ok()
+                            .and_then(|k| DebugView::ALL.get(k.wrapping_sub(1)))
+                        {
+                            o.renderer.debug = *v;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                self.dragging = (state == ElementState::Pressed).then_some(button);
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let (Some(o), Some((x0, y0)), Some(button)) =
+                    (self.open.as_mut(), self.cursor, self.dragging)
+                {
+                    let h = o.config.height.max(1) as f32;
+                    let dx = (position.x - x0) as f32 / h;
+                    let dy = (position.y - y0) as f32 / h;
+                    match button {
+                        MouseButton::Left => o.renderer.camera.orbit(dx * 3.0, dy * 3.0),
+                        _ => o.renderer.camera.pan(-dx, dy),
+                    }
+                }
+                self.cursor = Some((position.x, position.y));
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                if let Some(o) = self.open.as_mut() {
+                    let lines = match delta {
+                        MouseScrollDelta::LineDelta(_, y) => y,
+                        MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                    };
+                    o.renderer.camera.zoom(0.9f32.powf(lines));
+                }
+            }
+            _ => {}
+        }
+    }
+}

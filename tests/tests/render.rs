@@ -1,0 +1,303 @@
+//! The renderer with real processes: a headless renderer attached to a running
+//! simulation writes its frames; one started late, and restarted, catches up; a
+//! renderer command gets the run's prefix; a renderer that hangs does not hold
+//! the simulation up.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use wcsph_tests::{root, temp_dir, wcsph_bin};
+
+/// Whether a GPU adapter exists (lavapipe counts); outside CI its absence skips.
+fn have_gpu() -> bool {
+    match renderer::Gpu::headless() {
+        Ok(_) => true,
+        Err(e) if std::env::var("CI").as_deref() != Ok("true") => {
+            eprintln!("skipped: {e}");
+            false
+        }
+        Err(e) => panic!("CI needs a GPU adapter: {e}"),
+    }
+}
+
+/// A small dam break: 20 x 20 x 5 particles, 0.4 s at 30 frames per second.
+const SCENE: &str = r#"
+name = "render test"
+spacing = 0.02
+[domain]
+min = [-0.04, -0.04, -0.04]
+max = [0.84, 1.0, 0.14]
+[[fluid]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.4, 0.1]
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.8, 0.56, 0.1]
+[output]
+duration = 0.4
+fps = 30
+"#;
+
+fn scene_file(dir: &Path) -> PathBuf {
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, SCENE).unwrap();
+    path
+}
+
+fn wcsph(args: &[&str]) -> Command {
+    let mut c = Command::new(wcsph_bin());
+    c.current_dir(root()).args(args);
+    c
+}
+
+/// The PNG frames in `dir`, sorted, with their sizes.
+fn frames(dir: &Path) -> Vec<(PathBuf, (u32, u32), Vec<u8>)> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.map(|e| e.unwrap().path()).collect())
+        .unwrap_or_default();
+    paths.retain(|p| p.extension().is_some_and(|e| e == "png"));
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let decoder =
+                png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&p).unwrap()));
+            let mut reader = decoder.read_info().unwrap();
+            let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+            let info = reader.next_frame(&mut buf).unwrap();
+            buf.truncate(info.buffer_size());
+            (p, (info.width, info.height), buf)
+        })
+        .collect()
+}
+
+#[test]
+fn a_headless_renderer_attached_to_a_run_writes_n_frames() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = temp_dir("render_headless");
+    let scene = scene_file(&dir);
+    let out = dir.join("frames");
+    let status = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        "headless",
+        "--out",
+        out.to_str().unwrap(),
+        "--size",
+        "320x180",
+        "--frames",
+        "4",
+    ])
+    .status()
+    .unwrap();
+    assert!(status.success());
+    let frames = frames(&out);
+    assert_eq!(
+        frames.len(),
+        4,
+        "{frames:?}",
+        frames = frames.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for (path, size, _) in &frames {
+        assert_eq!(*size, (320, 180), "{}", path.display());
+        assert!(
+            path.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("frame_")
+        );
+    }
+    // The water moves between the first and the last frame written.
+    assert_ne!(frames[0].2, frames[3].2, "the frames do not change");
+}
+
+#[test]
+fn a_renderer_started_late_and_restarted_catches_up_with_the_run() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = temp_dir("render_late");
+    let scene = scene_file(&dir);
+    let id = format!("late-{}", std::process::id());
+    let export = dir.join("export");
+    let mut run = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        "none",
+        "--run-id",
+        &id,
+        "--export",
+        export.to_str().unwrap(),
+        "--set",
+        "output.duration=3.0",
+    ])
+    .stdout(Stdio::null())
+    .spawn()
+    .unwrap();
+    let prefix = format!("wcsph/{id}");
+    // Attach twice, one after the other, each for two frames.
+    for attempt in ["first", "second"] {
+        let out = dir.join(attempt);
+        let status = wcsph(&[
+            "render",
+            "--headless",
+            "--prefix",
+            &prefix,
+            "--out",
+            out.to_str().unwrap(),
+            "--size",
+            "160x96",
+            "--frames",
+            "2",
+            "--wait",
+            "20",
+        ])
+        .status()
+        .unwrap();
+        assert!(status.success(), "{attempt} renderer failed");
+        assert_eq!(frames(&out).len(), 2, "{attempt} renderer");
+    }
+    assert!(run.wait().unwrap().success(), "the run failed");
+    // Every frame of the run was exported, whoever watched.
+    let csv = std::fs::read_to_string(export.join("frames.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 91);
+}
+
+#[test]
+fn a_renderer_command_gets_the_run_prefix() {
+    let dir = temp_dir("render_command");
+    let scene = scene_file(&dir);
+    let file = dir.join("prefix.txt");
+    let command = format!("echo \"$WCSPH_SERVICE_PREFIX\" > '{}'", file.display());
+    let status = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        &command,
+        "--set",
+        "output.duration=0.05",
+    ])
+    .stdout(Stdio::null())
+    .status()
+    .unwrap();
+    assert!(status.success());
+    let prefix = std::fs::read_to_string(&file).unwrap();
+    assert!(prefix.trim().starts_with("wcsph/run-"), "{prefix}");
+}
+
+#[test]
+fn a_renderer_that_hangs_does_not_hold_the_simulation_up() {
+    let dir = temp_dir("render_stall");
+    let scene = scene_file(&dir);
+    let export = dir.join("export");
+    let stall = format!("'{}' render --stall", wcsph_bin().display());
+    let start = Instant::now();
+    let status = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        &stall,
+        "--export",
+        export.to_str().unwrap(),
+    ])
+    .stdout(Stdio::null())
+    .status()
+    .unwrap();
+    assert!(status.success());
+    // Every frame was published and exported although the renderer took none,
+    // and the hanging renderer let the run end (a generous bound against a hang).
+    let csv = std::fs::read_to_string(export.join("frames.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 13);
+    assert!(start.elapsed() < Duration::from_secs(120));
+}
+
+/// Kills the X server when the test ends, however it ends.
+struct XServer(std::process::Child);
+
+impl Drop for XServer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn a_window_presents_frames_under_a_virtual_display() {
+    if !have_gpu() {
+        return;
+    }
+    if Command::new("Xvfb")
+        .arg("-help")
+        .stderr(Stdio::null())
+        .status()
+        .is_err()
+    {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI needs Xvfb (package xvfb)"
+        );
+        eprintln!("skipped: no Xvfb; install the package xvfb");
+        return;
+    }
+    let display = 100 + std::process::id() % 800;
+    let _x = XServer(
+        Command::new("Xvfb")
+            .args([
+                format!(":{display}").as_str(),
+                "-screen",
+                "0",
+                "640x480x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let socket = PathBuf::from(format!("/tmp/.X11-unix/X{display}"));
+    let start = Instant::now();
+    while !socket.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "Xvfb did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let dir = temp_dir("render_window");
+    let scene = scene_file(&dir);
+    let out = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        "window",
+        "--size",
+        "320x240",
+        "--frames",
+        "5",
+    ])
+    .env("DISPLAY", format!(":{display}"))
+    .output()
+    .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("window closed after 5 frames"), "{stdout}");
+}
