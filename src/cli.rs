@@ -100,8 +100,10 @@ pub struct ViewArgs {
     /// Stop the renderer after N frames (the simulation goes on).
     #[arg(long, value_name = "N")]
     pub frames: Option<u64>,
-    /// What to show: final, depth, smoothed-depth, normals, thickness, shadow-map.
-    #[arg(long, value_name = "VIEW", value_parser = parse_view)]
+    /// What to show: final, depth, smoothed-depth, normals, thickness, shadow-map;
+    /// headless takes a list (`final,thickness`): `frame_N.png` for the first
+    /// view, `frame_N_<view>.png` for the others.
+    #[arg(long, value_name = "VIEW[,VIEW...]", value_parser = parse_view)]
     pub view: Option<String>,
 }
 
@@ -121,7 +123,10 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 fn parse_view(s: &str) -> Result<String, String> {
-    renderer::DebugView::parse(s).map(|_| s.to_string())
+    for v in s.split(',') {
+        renderer::DebugView::parse(v.trim())?;
+    }
+    Ok(s.to_string())
 }
 
 #[derive(Debug, Args)]
@@ -199,6 +204,15 @@ pub struct BenchArgs {
     /// free box, coupled across processes and in one process, and the exchange's round trip.
     #[arg(long, value_name = "N")]
     pub coupling: Option<usize>,
+    /// Instead, benchmark the renderer: a frame of the bench dam break of about N
+    /// particles at 1280x720, in total and per pass (median of --steps frames, at most 50).
+    #[arg(long, value_name = "N")]
+    pub render: Option<usize>,
+    /// Instead, measure what a hanging renderer costs the solver: the dam break of
+    /// about N particles publishing a frame every step, without a subscriber and
+    /// with a renderer that never reads, alternated --repeat times.
+    #[arg(long, value_name = "N")]
+    pub stall: Option<usize>,
 }
 
 #[derive(Debug, Subcommand)]

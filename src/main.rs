@@ -12,6 +12,13 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan loader prints an error on every start without a runtime
+    // folder; give it the temporary folder (inherited by every role).
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        // SAFETY: no other thread exists yet, so nothing reads the environment
+        // while it changes.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
+    }
     let cli = cli::Cli::parse();
     match cli.command.unwrap_or_default() {
         cli::Command::Run(args) => supervise::run(args),

@@ -206,7 +206,7 @@ pub fn check(args: CheckArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// Stops the rigid process of a benchmark when dropped.
+/// Stops a child process of a benchmark (the rigid process, a renderer) when dropped.
 struct RigidGuard(std::process::Child);
 
 impl Drop for RigidGuard {
@@ -244,8 +244,140 @@ fn bench_coupling(target: usize, args: &BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `wcsph bench --stall N`: the solver's throughput while it publishes a frame
+/// every step, with no subscriber and with a renderer that subscribed and
+/// never reads (`wcsph render --stall`), alternated `--repeat` times.
+fn bench_stall(target: usize, args: &BenchArgs) -> Result<(), String> {
+    use solver::process::publisher::FramePublisher;
+    let scene = solver::bench::dam_break_scene(target);
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let steps = args.steps.max(1);
+    let run = |stalled: bool| -> Result<f64, String> {
+        let prefix = ServicePrefix::unique();
+        let mut sim = solver::simulation::Simulation::new(&scene)?;
+        let description = DescriptionPublisher::publish(&prefix, &common::view::describe(&scene)?)?;
+        let publisher =
+            FramePublisher::new(&prefix, sim.fluid.len())?.with_description(description);
+        let _renderer = if stalled {
+            let child = std::process::Command::new(&exe)
+                .args(["render", "--stall", "--prefix", prefix.as_str()])
+                .spawn()
+                .map(RigidGuard)
+                .map_err(|e| format!("cannot start the stalled renderer: {e}"))?;
+            // Wait until it has subscribed: the first frames fill its buffer.
+            let mut particles = Vec::new();
+            let start = std::time::Instant::now();
+            while start.elapsed() < std::time::Duration::from_secs(10) {
+                sim.write_particles(&mut particles);
+                publisher.publish(Default::default(), &particles)?;
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                if start.elapsed() > std::time::Duration::from_secs(2) {
+                    break;
+                }
+            }
+            Some(child)
+        } else {
+            None
+        };
+        let mut particles = Vec::with_capacity(sim.fluid.len());
+        let frame = |sim: &solver::simulation::Simulation, particles: &mut Vec<_>| {
+            sim.write_particles(particles);
+            publisher.publish(
+                common::messages::FrameHeader {
+                    step: sim.step,
+                    t: sim.t,
+                    count: particles.len() as u64,
+                    ..Default::default()
+                },
+                particles,
+            )
+        };
+        for _ in 0..5 {
+            sim.step(1.0).map_err(|e| e.to_string())?;
+            frame(&sim, &mut particles)?;
+        }
+        let start = std::time::Instant::now();
+        for _ in 0..steps {
+            sim.step(1.0).map_err(|e| e.to_string())?;
+            frame(&sim, &mut particles)?;
+        }
+        Ok(sim.fluid.len() as f64 * steps as f64 / start.elapsed().as_secs_f64() / 1e6)
+    };
+    let mut free = Vec::new();
+    let mut stalled = Vec::new();
+    for _ in 0..args.repeat {
+        free.push(run(false)?);
+        stalled.push(run(true)?);
+    }
+    let best = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+    println!(
+        "stalled renderer: {} steps of about {target} particles, a frame published every step, best of {}",
+        steps, args.repeat
+    );
+    println!(
+        "  no subscriber          {:.3} M particle-steps/s  (runs: {free:.3?})",
+        best(&free)
+    );
+    println!(
+        "  renderer that hangs    {:.3} M particle-steps/s  (runs: {stalled:.3?})",
+        best(&stalled)
+    );
+    println!(
+        "  ratio                  {:.3}",
+        best(&stalled) / best(&free)
+    );
+    Ok(())
+}
+
 /// `wcsph bench`.
+/// `wcsph bench --render N`: the renderer's frame time on the bench dam break.
+fn bench_render(target: usize, args: &BenchArgs) -> Result<(), String> {
+    let scene = solver::bench::dam_break_scene(target);
+    let sim = solver::simulation::Simulation::new(&scene)?;
+    let mut particles = Vec::new();
+    sim.write_particles(&mut particles);
+    let desc = common::view::describe(&scene)?;
+    let size = (1280, 720);
+    let t = renderer::bench::frame_times(desc, &particles, size, args.steps.clamp(1, 50) as usize)?;
+    println!(
+        "render: {} particles at {}x{} on {}, median of {} frames",
+        particles.len(),
+        size.0,
+        size.1,
+        t.adapter,
+        args.steps.clamp(1, 50)
+    );
+    for (pass, d) in &t.passes {
+        println!("  {:<16} {:>8.1} ms", pass.name(), d.as_secs_f64() * 1e3);
+    }
+    println!(
+        "  {:<16} {:>8.1} ms  ({:.1} frames/s)",
+        "frame",
+        t.total.as_secs_f64() * 1e3,
+        1.0 / t.total.as_secs_f64()
+    );
+    Ok(())
+}
+
 pub fn bench(args: BenchArgs) -> ExitCode {
+    if let Some(target) = args.stall {
+        return match bench_stall(target, &args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    if let Some(target) = args.render {
+        return match bench_render(target, &args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     if let Some(target) = args.coupling {
         return match bench_coupling(target, &args) {
             Ok(()) => ExitCode::SUCCESS,
@@ -287,14 +419,15 @@ pub fn render(args: RenderArgs) -> ExitCode {
         }
         Err(code) => return code,
     };
-    let view = args
+    // Checked by the CLI already.
+    let views: Vec<renderer::DebugView> = args
         .view
         .view
         .as_deref()
-        .map(renderer::DebugView::parse)
-        .transpose()
-        .unwrap_or_default()
-        .unwrap_or_default();
+        .unwrap_or("final")
+        .split(',')
+        .filter_map(|v| renderer::DebugView::parse(v.trim()).ok())
+        .collect();
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -315,7 +448,7 @@ pub fn render(args: RenderArgs) -> ExitCode {
             out: args.view.out.clone().unwrap_or_else(|| "out/frames".into()),
             size,
             frames: args.view.frames,
-            view,
+            views: views.clone(),
             connect_timeout: wait,
         };
         renderer::headless::run_headless(&prefix, &opts, &stop).map(|r| {
@@ -333,7 +466,7 @@ pub fn render(args: RenderArgs) -> ExitCode {
         let opts = renderer::window::WindowOptions {
             size,
             frames: args.view.frames,
-            view,
+            view: views.first().copied().unwrap_or_default(),
             connect_timeout: wait,
         };
         renderer::window::run_window(&prefix, &opts, &stop).map(|n| {

@@ -327,10 +327,6 @@ fn renderer_command(args: &RunArgs) -> Option<std::io::Result<Command>> {
     }
     if let Ok(c) = command.as_mut() {
         c.args(a);
-        // Mesa's Vulkan loader complains on every start without a runtime folder.
-        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-            c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
     }
     Some(command)
 }

@@ -184,6 +184,12 @@ pub fn open_fluid_frames(
         .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
 }
 
+/// How many publishers a run's frame service has: 0 once the solver has gone.
+pub fn frame_publishers(service: &FluidFrames) -> usize {
+    use iceoryx2::service::port_factory::PortFactory as _;
+    service.dynamic_config().number_of_publishers()
+}
+
 /// Environment variable through which the launcher hands the run's prefix to
 /// every process it starts (including a user-supplied renderer).
 pub const PREFIX_ENV: &str = "WCSPH_SERVICE_PREFIX";

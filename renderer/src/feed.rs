@@ -157,7 +157,7 @@ impl Feed {
 
     /// Whether the solver's frame publisher is closed (the run is over).
     pub fn publisher_gone(&self) -> bool {
-        self.frames_service.dynamic_config().number_of_publishers() == 0
+        services::frame_publishers(&self.frames_service) == 0
     }
 
     /// Whether the solver has gone (its frame publisher is closed) and every

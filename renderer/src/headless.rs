@@ -19,7 +19,9 @@ pub struct HeadlessOptions {
     pub size: (u32, u32),
     /// Stop after this many frames (default: all the run sends).
     pub frames: Option<u64>,
-    pub view: DebugView,
+    /// Views drawn of each frame: `frame_N.png` for the first, `frame_N_<view>.png`
+    /// for the others.
+    pub views: Vec<DebugView>,
     /// How long to wait for the run to start.
     pub connect_timeout: Duration,
 }
@@ -43,7 +45,11 @@ pub fn run_headless(
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let mut feed = Feed::connect(prefix, opts.connect_timeout, stop)?;
     let mut renderer = Renderer::new(&gpu, feed.description.clone(), Offscreen::FORMAT, opts.size);
-    renderer.debug = opts.view;
+    let views = if opts.views.is_empty() {
+        vec![DebugView::Final]
+    } else {
+        opts.views.clone()
+    };
     let target = Offscreen::new(&gpu, opts.size);
     let mut written = 0u64;
     let mut busy = Duration::ZERO;
@@ -66,9 +72,17 @@ pub fn run_headless(
                 bodies: &feed.bodies,
             },
         );
-        let image = target.capture(&gpu, &renderer)?;
         let frame = feed.frame.map(|h| h.frame).unwrap_or(written);
-        image.write_png(&opts.out.join(format!("frame_{frame:05}.png")))?;
+        for (k, view) in views.iter().enumerate() {
+            renderer.debug = *view;
+            let image = target.capture(&gpu, &renderer)?;
+            let name = if k == 0 {
+                format!("frame_{frame:05}.png")
+            } else {
+                format!("frame_{frame:05}_{}.png", view.name())
+            };
+            image.write_png(&opts.out.join(name))?;
+        }
         busy += start.elapsed();
         written += 1;
     }

@@ -7,6 +7,7 @@
 //! body poses. [`Renderer`] draws one frame into any target; the headless and
 //! windowed front ends feed it from the run's iceoryx2 services.
 
+pub mod bench;
 pub mod camera;
 pub mod feed;
 pub mod geometry;

@@ -90,6 +90,8 @@ struct Targets {
     thickness: Option<wgpu::TextureView>,
     smooth_h_group: Option<wgpu::BindGroup>,
     smooth_v_group: Option<wgpu::BindGroup>,
+    /// The second round's horizontal pass reads the first round's result.
+    smooth_again_group: Option<wgpu::BindGroup>,
     composite_group: wgpu::BindGroup,
 }
 
@@ -410,16 +412,21 @@ impl Renderer {
                 self.draw_particles(&mut rp);
             }
             Pass::SmoothDepth => {
-                let (Some(h), Some(v), Some((tmp, out)), Some(hg), Some(vg)) = (
+                let (Some(h), Some(v), Some((tmp, out)), Some(hg), Some(vg), Some(ho)) = (
                     &p.smooth_horizontal,
                     &p.smooth_vertical,
                     &t.smooth_tmp,
                     &t.smooth_h_group,
                     &t.smooth_v_group,
+                    &t.smooth_again_group,
                 ) else {
                     return;
                 };
-                for (pipeline, group, target) in [(h, hg, tmp), (v, vg, out)] {
+                // Two rounds: the second smooths what the first left of the
+                // separable filter's axis-aligned streaks. The second round's
+                // horizontal pass reads the first round's result.
+                let rounds = [(h, hg, tmp), (v, vg, out), (h, ho, tmp), (v, vg, out)];
+                for (pipeline, group, target) in rounds {
                     let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                         label: Some(pass.name()),
                         color_attachments: &[colour_attachment(target)],
@@ -565,6 +572,7 @@ impl Targets {
         };
         let smooth_h_group = smooth_tmp.as_ref().map(|_| input(&raw_depth));
         let smooth_v_group = smooth_tmp.as_ref().map(|(tmp, _)| input(tmp));
+        let smooth_again_group = smooth_tmp.as_ref().map(|(_, out)| input(out));
         let smoothed = smooth_tmp
             .as_ref()
             .map(|(_, out)| out)
@@ -599,6 +607,7 @@ impl Targets {
             thickness: enabled.thickness.then_some(thickness_view),
             smooth_h_group,
             smooth_v_group,
+            smooth_again_group,
             composite_group,
         }
     }

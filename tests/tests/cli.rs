@@ -60,6 +60,23 @@ fn bad_scenes_and_flags_fail_with_located_messages() {
         &["run", "scenes/dam_break.toml", "--threads", "0"],
         "--threads",
     );
+    fails_as_bad_input(
+        &["run", "scenes/dam_break.toml", "--size", "10x10"],
+        "each side must be 16 to 8192 pixels",
+    );
+    fails_as_bad_input(
+        &["run", "scenes/dam_break.toml", "--size", "wide"],
+        "use WIDTHxHEIGHT",
+    );
+    fails_as_bad_input(
+        &["run", "scenes/dam_break.toml", "--view", "final,depht"],
+        "unknown view `depht`",
+    );
+    fails_as_bad_input(&["render", "--headless"], "needs the run's --prefix");
+    fails_as_bad_input(
+        &["render", "--prefix", "elsewhere/x"],
+        "expected `wcsph/<run id>`",
+    );
 }
 
 /// Runs `wcsph ARGS`, checks it exits with code 2 (bad input) and says

@@ -301,3 +301,80 @@ fn a_window_presents_frames_under_a_virtual_display() {
     );
     assert!(stdout.contains("window closed after 5 frames"), "{stdout}");
 }
+
+/// The appended arrays of a .vtp file written by wcsph-vtk-live: each block's
+/// byte count and its bytes.
+fn appended_blocks(bytes: &[u8]) -> Vec<&[u8]> {
+    let marker = b"<AppendedData encoding=\"raw\">\n_";
+    let start = bytes
+        .windows(marker.len())
+        .position(|w| w == marker)
+        .expect("appended data")
+        + marker.len();
+    let mut at = start;
+    let mut blocks = Vec::new();
+    while !bytes[at..].starts_with(b"\n</AppendedData>") {
+        let n = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        blocks.push(&bytes[at + 4..at + 4 + n]);
+        at += 4 + n;
+    }
+    blocks
+}
+
+#[test]
+fn the_vtk_consumer_writes_a_series_paraview_opens() {
+    let dir = temp_dir("render_vtk");
+    let scene = scene_file(&dir);
+    let out = dir.join("vtk");
+    let consumer = wcsph_bin().with_file_name("wcsph-vtk-live");
+    assert!(
+        consumer.is_file(),
+        "{} missing: cargo build --release builds it",
+        consumer.display()
+    );
+    let command = format!("'{}' --out '{}'", consumer.display(), out.display());
+    let status = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        &command,
+        "--set",
+        "output.duration=0.2",
+    ])
+    .stdout(Stdio::null())
+    .status()
+    .unwrap();
+    assert!(status.success());
+    let pvd = std::fs::read_to_string(out.join("fluid.pvd")).unwrap();
+    let files: Vec<&str> = pvd
+        .lines()
+        .filter_map(|l| l.split("file=\"").nth(1))
+        .map(|f| f.trim_end_matches("\"/>"))
+        .collect();
+    assert!(!files.is_empty(), "{pvd}");
+    // It took what it could of 7 frames; the last one is always there.
+    assert!(files.contains(&"fluid_00006.vtp"), "{pvd}");
+    for f in files {
+        let bytes = std::fs::read(out.join(f)).unwrap();
+        let head = String::from_utf8_lossy(&bytes[..600]);
+        assert!(head.contains("NumberOfPoints=\"2000\""), "{f}: {head}");
+        let blocks = appended_blocks(&bytes);
+        let sizes: Vec<usize> = blocks.iter().map(|b| b.len()).collect();
+        assert_eq!(sizes, [24000, 24000, 8000, 8000, 8000, 8000], "{f}");
+        // Points lie in the domain, densities near water's.
+        for p in blocks[0].chunks_exact(12) {
+            let y = f32::from_le_bytes(p[4..8].try_into().unwrap());
+            assert!((-0.04..1.0).contains(&y), "{f}: y = {y}");
+        }
+        // Densities as the solver publishes them: positive, near water's on
+        // average (the free surface's summation density is lower).
+        let rho: Vec<f32> = blocks[2]
+            .chunks_exact(4)
+            .map(|r| f32::from_le_bytes(r.try_into().unwrap()))
+            .collect();
+        assert!(rho.iter().all(|&r| r > 0.0), "{f}");
+        let mean = rho.iter().sum::<f32>() / rho.len() as f32;
+        assert!((950.0..1050.0).contains(&mean), "{f}: mean rho = {mean}");
+    }
+}

@@ -126,11 +126,12 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
 
 @group(2) @binding(5) var shadow_view: texture_depth_2d;
 
-// Debug view of the shadow map: near is bright.
+// Debug view of the shadow map: near the light is bright.
 @fragment
 fn fs_shadow_map(in: FullscreenOut) -> @location(0) vec4<f32> {
     let size = vec2<f32>(textureDimensions(shadow_view));
     let q = vec2<i32>(in.clip.xy * g.viewport.zw * size);
     let d = textureLoad(shadow_view, q, 0);
-    return vec4<f32>(vec3<f32>(1.0 - d), 1.0);
+    // The domain spans light depths of about 0.17 to 0.83 (camera.rs's LightFrame).
+    return vec4<f32>(vec3<f32>(clamp((0.85 - d) / 0.7, 0.0, 1.0)), 1.0);
 }

@@ -75,9 +75,12 @@ fn fs_thickness(in: ImpostorOut) -> @location(0) vec4<f32> {
     return vec4<f32>(2.0 * g.params.x * sqrt(1.0 - r2) * g.fluid.x, 0.0, 0.0, 0.0);
 }
 
+// Into the shadow map each particle is a disk at its sphere's front: the
+// light's depth differs from the sphere's by less than a radius, and without
+// a written depth the rasteriser keeps its early depth test.
 @fragment
-fn fs_shadow(in: ImpostorOut) -> @builtin(frag_depth) f32 {
-    let p = sphere_point(in);
-    let clip = g.light_proj * vec4<f32>(p, 1.0);
-    return clip.z / clip.w;
+fn fs_shadow(in: ImpostorOut) {
+    if dot(in.uv, in.uv) > 1.0 {
+        discard;
+    }
 }

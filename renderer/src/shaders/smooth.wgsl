@@ -1,7 +1,10 @@
 // Depth smoothing that keeps silhouettes: a separable bilateral filter whose
 // radius is the smoothing radius (in particle radii) projected at each pixel's
-// depth, and whose range weight ignores samples more than a few particle radii
-// in front or behind. Background (depth 0) is never mixed in.
+// depth. Its range kernel is a window, in the spirit of Truong and Yuksel's
+// narrow-range filter (2018): samples within a few particle radii of the
+// centre's depth (the bumps of the spheres of one surface) count fully, samples
+// beyond it (another surface: a silhouette) not at all. Background (depth 0) is
+// never mixed in. The renderer runs the pair of directions twice.
 
 @group(1) @binding(0) var depth_in: texture_2d<f32>;
 
@@ -30,7 +33,7 @@ fn blur(pixel: vec2<i32>, dir: vec2<i32>) -> f32 {
     let stride = max(1, i32(ceil(radius_px / f32(MAX_TAPS))));
     let taps = i32(ceil(radius_px / f32(stride)));
     let sigma_s = max(radius_px * 0.5, 0.5);
-    let sigma_r = 2.0 * r;
+    let range = 3.0 * r;
     var sum = 0.0;
     var weight = 0.0;
     for (var k = -taps; k <= taps; k++) {
@@ -39,9 +42,11 @@ fn blur(pixel: vec2<i32>, dir: vec2<i32>) -> f32 {
         if d <= 0.0 {
             continue;
         }
+        if abs(d - d0) > range {
+            continue;
+        }
         let s = f32(k * stride);
-        let dd = d - d0;
-        let w = exp(-s * s / (2.0 * sigma_s * sigma_s) - dd * dd / (2.0 * sigma_r * sigma_r));
+        let w = exp(-s * s / (2.0 * sigma_s * sigma_s));
         sum += d * w;
         weight += w;
     }

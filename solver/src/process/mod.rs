@@ -92,7 +92,14 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     let mut progress = progress::Progress::new(config.progress, scene, duration);
     let start = Instant::now();
     let mut ending = Ending::Finished;
+    let mut refreshed = Instant::now();
     while frame < frames_total {
+        if let Some(p) = config.publisher.as_ref()
+            && refreshed.elapsed() > std::time::Duration::from_millis(50)
+        {
+            p.refresh();
+            refreshed = Instant::now();
+        }
         if config.stop.load(Ordering::Relaxed) {
             ending = Ending::Stopped;
             break;

@@ -51,6 +51,16 @@ impl FramePublisher {
         self
     }
 
+    /// Hands the history (the description, the latest frame) to subscribers
+    /// that connected since the last call; called between steps, so that a
+    /// renderer attached late need not wait for the next output frame.
+    pub fn refresh(&self) {
+        if let Some(d) = &self.description {
+            d.refresh();
+        }
+        let _ = self.publisher.update_connections();
+    }
+
     /// Sends one frame.
     pub fn publish(&self, header: FrameHeader, particles: &[FluidParticle]) -> Result<(), String> {
         let mut sample = self
