@@ -110,6 +110,19 @@ pub fn run(args: RunArgs) -> ExitCode {
         Ok(s) => s,
         Err(code) => return code,
     };
+    // Output folders that cannot be written fail now, before any process starts.
+    let headless_out = renderer_out(&args);
+    for (dir, what) in [
+        (args.export.as_deref(), "export"),
+        (headless_out.as_deref(), "frame"),
+    ] {
+        if let Some(dir) = dir
+            && let Err(e) = solver::export::check_writable(dir, what)
+        {
+            eprintln!("error: {e}");
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+    }
     // Shared memory that crashed runs left behind would otherwise linger.
     services::remove_dead_nodes();
     let prefix = match args.run_id.as_deref().map(ServicePrefix::new).transpose() {
@@ -291,6 +304,27 @@ fn display_exists() -> bool {
         .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
 }
 
+/// Whether the run's renderer is the headless one.
+fn headless_renderer(args: &RunArgs) -> bool {
+    match args.renderer {
+        RendererChoice::Auto => !display_exists(),
+        RendererChoice::Headless => true,
+        _ => false,
+    }
+}
+
+/// The headless renderer's frame folder, when the run has one.
+fn renderer_out(args: &RunArgs) -> Option<PathBuf> {
+    headless_renderer(args).then(|| {
+        args.view.out.clone().unwrap_or_else(|| {
+            args.export
+                .as_ref()
+                .map(|e| e.join("frames"))
+                .unwrap_or_else(|| PathBuf::from("out/frames"))
+        })
+    })
+}
+
 /// The renderer process the run asks for, if any.
 fn renderer_command(args: &RunArgs) -> Option<std::io::Result<Command>> {
     let headless = match &args.renderer {
@@ -300,20 +334,12 @@ fn renderer_command(args: &RunArgs) -> Option<std::io::Result<Command>> {
             c.args(["-c", line]);
             return Some(Ok(c));
         }
-        RendererChoice::Auto => !display_exists(),
-        RendererChoice::Window => false,
-        RendererChoice::Headless => true,
+        _ => headless_renderer(args),
     };
     let mut a = vec!["render".to_string()];
     let mut command = this_binary(Vec::new());
-    if headless {
+    if let Some(out) = headless.then(|| renderer_out(args)).flatten() {
         a.push("--headless".into());
-        let out = args.view.out.clone().unwrap_or_else(|| {
-            args.export
-                .as_ref()
-                .map(|e| e.join("frames"))
-                .unwrap_or_else(|| PathBuf::from("out/frames"))
-        });
         a.extend(["--out".into(), out.display().to_string()]);
     }
     if let Some((w, h)) = args.view.size {

@@ -73,6 +73,34 @@ fn bad_scenes_and_flags_fail_with_located_messages() {
         "unknown view `depht`",
     );
     fails_as_bad_input(&["render", "--headless"], "needs the run's --prefix");
+    // An output folder that cannot be written fails before anything runs.
+    let dir = wcsph_tests::temp_dir("cli_unwritable");
+    let file = dir.join("a_file");
+    std::fs::write(&file, b"").unwrap();
+    let inside = file.join("out");
+    let stderr = fails_as_bad_input(
+        &[
+            "run",
+            "scenes/dam_break.toml",
+            "--renderer",
+            "none",
+            "--export",
+            inside.to_str().unwrap(),
+        ],
+        "cannot write into the export folder",
+    );
+    assert!(stderr.contains("choose another folder"), "{stderr}");
+    fails_as_bad_input(
+        &[
+            "run",
+            "scenes/dam_break.toml",
+            "--renderer",
+            "headless",
+            "--out",
+            inside.to_str().unwrap(),
+        ],
+        "cannot write into the frame folder",
+    );
     fails_as_bad_input(
         &["render", "--prefix", "elsewhere/x"],
         "expected `wcsph/<run id>`",
@@ -331,10 +359,13 @@ fn a_broken_mesh_file_is_a_located_scene_error() {
 
 #[test]
 fn a_failing_fluid_process_is_named_with_its_error_output() {
-    // The scene is valid, but the export folder cannot be created (a file is in the way).
-    let dir = temp_dir("failing-solver");
-    let blocker = dir.join("not-a-folder");
-    std::fs::write(&blocker, "").unwrap();
+    // The scene is valid, but the run's frame service already has its one
+    // publisher (taken here), so the fluid process fails as it starts.
+    let id = format!("taken-{}", std::process::id());
+    let prefix = common::services::ServicePrefix::new(&id).unwrap();
+    let node = common::services::node().unwrap();
+    let service = common::services::open_fluid_frames(&node, &prefix).unwrap();
+    let _publisher = service.publisher_builder().create().unwrap();
     let out = wcsph()
         .args([
             "run",
@@ -342,10 +373,11 @@ fn a_failing_fluid_process_is_named_with_its_error_output() {
             "none",
             "scenes/dam_break.toml",
             "--quiet",
+            "--run-id",
+            &id,
             "--set",
             "spacing=0.01",
         ])
-        .args(["--export", blocker.join("out").to_str().unwrap()])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -356,7 +388,7 @@ fn a_failing_fluid_process_is_named_with_its_error_output() {
     );
     assert!(stderr.contains("its last error output"), "{stderr}");
     assert!(
-        stderr.contains("cannot create the export folder"),
+        stderr.contains("cannot create the publisher"),
         "the tail names the problem: {stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");

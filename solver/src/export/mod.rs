@@ -11,6 +11,26 @@ use std::path::{Path, PathBuf};
 
 use common::messages::{BodyState, FluidParticle};
 
+/// Creates `dir` (and its parents) and checks that files can be written and
+/// renamed in it, so that a folder that cannot take the output fails before the
+/// run, not at its first frame. `what` names the folder in the message.
+pub fn check_writable(dir: &Path, what: &str) -> Result<(), String> {
+    let fail = |e: std::io::Error| {
+        format!(
+            "cannot write into the {what} folder {}: {e}; choose another folder",
+            dir.display()
+        )
+    };
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(format!(".wcsph-probe-{}", std::process::id()));
+    let renamed = probe.with_extension("renamed");
+    std::fs::write(&probe, b"probe").map_err(fail)?;
+    let result = std::fs::rename(&probe, &renamed).map_err(fail);
+    let _ = std::fs::remove_file(&probe);
+    let _ = std::fs::remove_file(&renamed);
+    result
+}
+
 /// Writes `DIR/fluid_00000.ply`, ... and `DIR/frames.csv`.
 pub struct Exporter {
     dir: PathBuf,
@@ -25,8 +45,7 @@ impl Exporter {
     /// Creates the folder (and its parents). Frames from an earlier run in it are
     /// overwritten as the new run reaches them.
     pub fn new(dir: &Path) -> Result<Self, String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create the export folder {}: {e}", dir.display()))?;
+        check_writable(dir, "export")?;
         Ok(Self {
             dir: dir.to_path_buf(),
             frames: Vec::new(),

@@ -43,6 +43,8 @@ pub enum Ending {
 
 /// Runs `scene` for `scene.output.duration` seconds.
 pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), String> {
+    // The export folder is checked before the (possibly long) set-up.
+    let mut exporter = config.export.as_deref().map(Exporter::new).transpose()?;
     let setup = Instant::now();
     let mut sim = Simulation::new(scene)?;
     if let (Some(prefix), Some(bodies)) = (&config.rigid, &sim.bodies) {
@@ -51,7 +53,6 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
     }
     let setup_time = setup.elapsed();
-    let mut exporter = config.export.as_deref().map(Exporter::new).transpose()?;
     if let Some(e) = exporter.as_mut() {
         let meshes = scene
             .body
