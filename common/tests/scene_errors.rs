@@ -298,6 +298,9 @@ fn bad_render_settings_are_named_with_what_is_allowed() {
         assert!(e.message.contains(message), "{e}");
         assert!(e.line.is_some(), "{e}");
     }
+    let e = error(&format!("{GOOD}\n[effects.xsph]\nepsilon = 1.5\n"));
+    assert_eq!(e.key, "effects.xsph.epsilon", "{e}");
+    assert!(e.message.contains("[0, 1]"), "{e}");
     let e = error(&format!("{GOOD}\n[render]\nshadow = false\n"));
     assert_eq!(e.kind, SceneErrorKind::UnknownKey);
     assert!(e.to_string().contains("shadows"), "{e}");

@@ -31,6 +31,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
                 fluid: 1e-4,
                 boundary: 0.0,
             }),
+            xsph: None,
         },
         fluid: vec![FluidBlock::Box {
             min: [0.0; 3],

@@ -24,7 +24,7 @@ use common::scene::Scene;
 use crate::boundary::BoundarySet;
 use crate::boundary::bodies::Bodies;
 use crate::coupling::{InProcess, RigidLink};
-use crate::effects::{Effect, PairTerm, StepView, ViscosityTerm, effects_for};
+use crate::effects::{Effect, PairTerm, Stage, StepView, ViscosityTerm, effects_for};
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
 use crate::grid::{Grid, permute};
 use crate::kernel::Kernel;
@@ -341,6 +341,7 @@ impl Simulation {
             dt = max_dt as f32;
             limit = DtLimit::Frame;
         }
+        self.filter_velocities(dt);
         // Coupling: the fluid's forces on the bodies during this step go out before the
         // fluid moves, so the rigid side steps while the fluid integrates.
         self.send_body_forces(dt)?;
@@ -610,15 +611,45 @@ impl Simulation {
             neighbours: &self.neighbours,
             kernel: &self.kernel,
             rest_density: self.params.rho0,
+            dt: 0.0,
         };
         for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
-            if effect.pair_term().is_some() {
-                continue; // evaluated inside the pressure pass
+            if effect.pair_term().is_some() || effect.stage() != Stage::Acceleration {
+                continue; // evaluated inside the pressure pass, or after dt is chosen
             }
             let start = Instant::now();
             effect.apply(&view, &mut a);
             *time += start.elapsed();
             *runs += 1;
+        }
+        self.fluid.a = a;
+    }
+
+    /// Step 5b: the velocity filters the scene switched on (XSPH), now that dt is known.
+    fn filter_velocities(&mut self, dt: f32) {
+        if !self
+            .effects
+            .iter()
+            .any(|e| e.stage() == Stage::VelocityFilter)
+        {
+            return;
+        }
+        let mut a = std::mem::take(&mut self.fluid.a);
+        let view = StepView {
+            fluid: &self.fluid,
+            boundary: &self.boundary,
+            neighbours: &self.neighbours,
+            kernel: &self.kernel,
+            rest_density: self.params.rho0,
+            dt,
+        };
+        for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
+            if effect.stage() == Stage::VelocityFilter {
+                let start = Instant::now();
+                effect.apply(&view, &mut a);
+                *time += start.elapsed();
+                *runs += 1;
+            }
         }
         self.fluid.a = a;
     }
@@ -803,6 +834,7 @@ mod tests {
             neighbours: &sim.neighbours,
             kernel: &sim.kernel,
             rest_density: sim.params.rho0,
+            dt: 0.0,
         };
         sim.effects[0].apply(&view, &mut a);
         let scale = fused.iter().map(|v| v.length()).fold(0.0, f32::max);

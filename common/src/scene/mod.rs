@@ -144,6 +144,22 @@ impl Default for Physics {
 pub struct Effects {
     /// Laplacian viscosity (eqs. 8-9), `[effects.viscosity]`.
     pub viscosity: Option<Viscosity>,
+    /// XSPH velocity smoothing (Monaghan 1989), `[effects.xsph]`.
+    pub xsph: Option<Xsph>,
+}
+
+/// XSPH velocity smoothing: v_i += epsilon sum_j (m_j / rho_ij) (v_j - v_i) W_ij.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Xsph {
+    /// Monaghan's epsilon in [0, 1]; 0.5 is usual.
+    pub epsilon: f64,
+}
+
+impl Default for Xsph {
+    fn default() -> Self {
+        Self { epsilon: 0.5 }
+    }
 }
 
 /// Viscosity by the Laplacian form (eq. 9).

@@ -349,6 +349,15 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
         k.timeout,
         "seconds to wait for the other process each step",
     );
+    if let Some(x) = &scene.effects.xsph
+        && c.finite(key(&["effects", "xsph", "epsilon"]), &[x.epsilon])
+        && !(0.0..=1.0).contains(&x.epsilon)
+    {
+        c.fail(
+            key(&["effects", "xsph", "epsilon"]),
+            "must be in [0, 1] (Monaghan's epsilon; 0.5 is usual)",
+        );
+    }
     check_render(&mut c, &scene.render);
     c.issues
 }

@@ -3,6 +3,7 @@
 //! constructed, so it costs no pass and no memory.
 
 pub mod viscosity;
+pub mod xsph;
 
 use glam::Vec3;
 
@@ -20,6 +21,19 @@ pub struct StepView<'a> {
     pub neighbours: &'a NeighbourLists,
     pub kernel: &'a Kernel,
     pub rest_density: f32,
+    /// The step's time step: 0 in the acceleration stage (not chosen yet), the
+    /// chosen one in the velocity-filter stage.
+    pub dt: f32,
+}
+
+/// When in the step an effect runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// With the other accelerations, before the time step is chosen (step 4).
+    Acceleration,
+    /// After the time step is chosen: it filters the velocity the step ends with
+    /// (through an acceleration over dt), e.g. XSPH.
+    VelocityFilter,
 }
 
 /// Coefficients of the viscosity term of eq. (9), evaluated pairwise inside the
@@ -52,6 +66,10 @@ pub trait Effect: Send + Sync {
     fn pair_term(&self) -> Option<PairTerm> {
         None
     }
+    /// When in the step it runs.
+    fn stage(&self) -> Stage {
+        Stage::Acceleration
+    }
     /// The largest time step this effect allows for particle spacing `spacing`, if it limits it.
     fn dt_limit(&self, _spacing: f32) -> Option<f32> {
         None
@@ -69,6 +87,11 @@ pub fn effects_for(scene: &Scene) -> Vec<Box<dyn Effect>> {
             v.boundary as f32,
             scene.support_radius() as f32,
         )));
+    }
+    if let Some(x) = &scene.effects.xsph
+        && x.epsilon > 0.0
+    {
+        effects.push(Box::new(xsph::Xsph::new(x.epsilon as f32)));
     }
     effects
 }
