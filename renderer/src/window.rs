@@ -2,7 +2,9 @@
 //! pace. Left drag orbits, right drag pans, the wheel zooms; Space pauses (keeps
 //! the frame shown); 1-6 pick the view (final, depth, smoothed depth, normals,
 //! thickness, shadow map); R resets the camera; Esc or closing the window quits.
-//! Closing the window leaves the simulation running.
+//! Closing the window leaves the simulation running. A frame is drawn only when
+//! something changed (a new fluid frame, the camera, the view, the size), so an
+//! idle window costs a CPU-only machine nothing the solver could use.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -49,7 +51,12 @@ struct App<'a> {
     cursor: Option<(f64, f64)>,
     dragging: Option<MouseButton>,
     home: Option<CameraState>,
+    /// Whether the picture must be drawn again.
+    dirty: bool,
 }
+
+/// How often an idle window looks for a new frame.
+const IDLE_POLL: Duration = Duration::from_millis(10);
 
 /// Runs the window until it is closed. Returns the number of frames presented.
 pub fn run_window(
@@ -59,7 +66,6 @@ pub fn run_window(
 ) -> Result<u64, String> {
     let event_loop = EventLoop::new()
         .map_err(|e| format!("cannot open a window ({e}); without a display, use --headless"))?;
-    event_loop.set_control_flow(ControlFlow::Poll);
     let feed = Feed::connect(prefix, opts.connect_timeout, stop)?;
     let mut app = App {
         feed,
@@ -72,6 +78,7 @@ pub fn run_window(
         cursor: None,
         dragging: None,
         home: None,
+        dirty: true,
     };
     event_loop
         .run_app(&mut app)
@@ -128,7 +135,8 @@ impl App<'_> {
         })
     }
 
-    fn redraw(&mut self) -> Result<(), String> {
+    /// Takes a new fluid frame, if one arrived (not while paused).
+    fn take_frame(&mut self) -> Result<(), String> {
         let Some(o) = self.open.as_mut() else {
             return Ok(());
         };
@@ -140,7 +148,15 @@ impl App<'_> {
                     bodies: &self.feed.bodies,
                 },
             );
+            self.dirty = true;
         }
+        Ok(())
+    }
+
+    fn redraw(&mut self) -> Result<(), String> {
+        let Some(o) = self.open.as_mut() else {
+            return Ok(());
+        };
         let frame = match o.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -155,6 +171,7 @@ impl App<'_> {
         o.window.pre_present_notify();
         o.gpu.queue.present(frame);
         self.presented += 1;
+        self.dirty = false;
         let title = match self.feed.frame {
             Some(h) => format!(
                 "wcsph: {} - t = {:.3} s, frame {}{}{}",
@@ -179,6 +196,24 @@ impl App<'_> {
 }
 
 impl ApplicationHandler for App<'_> {
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.stop.load(Ordering::Relaxed) {
+            event_loop.exit();
+            return;
+        }
+        if let Err(e) = self.take_frame() {
+            self.error = Some(e);
+            event_loop.exit();
+            return;
+        }
+        if self.dirty
+            && let Some(o) = &self.open
+        {
+            o.window.request_redraw();
+        }
+        event_loop.set_control_flow(ControlFlow::WaitUntil(std::time::Instant::now() + IDLE_POLL));
+    }
+
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.open.is_none() {
             match self.open(event_loop) {
@@ -202,6 +237,7 @@ impl ApplicationHandler for App<'_> {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => {
+                self.dirty = true;
                 if let Some(o) = self.open.as_mut()
                     && size.width > 0
                     && size.height > 0
@@ -220,13 +256,11 @@ impl ApplicationHandler for App<'_> {
                 }
                 if self.opts.frames.is_some_and(|n| self.presented >= n) {
                     event_loop.exit();
-                    return;
                 }
-                if let Some(o) = &self.open {
-                    o.window.request_redraw();
-                }
+                return;
             }
             WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                self.dirty = true;
                 let Some(o) = self.open.as_mut() else { return };
                 match event.logical_key.as_ref() {
                     Key::Named(NamedKey::Escape) => event_loop.exit(),
@@ -262,6 +296,7 @@ impl ApplicationHandler for App<'_> {
                         MouseButton::Left => o.renderer.camera.orbit(dx * 3.0, dy * 3.0),
                         _ => o.renderer.camera.pan(-dx, dy),
                     }
+                    self.dirty = true;
                 }
                 self.cursor = Some((position.x, position.y));
             }
@@ -272,6 +307,7 @@ impl ApplicationHandler for App<'_> {
                         MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
                     };
                     o.renderer.camera.zoom(0.9f32.powf(lines));
+                    self.dirty = true;
                 }
             }
             _ => {}
