@@ -211,7 +211,9 @@ impl ApplicationHandler for App<'_> {
         {
             o.window.request_redraw();
         }
-        event_loop.set_control_flow(ControlFlow::WaitUntil(std::time::Instant::now() + IDLE_POLL));
+        event_loop.set_control_flow(ControlFlow::WaitUntil(
+            std::time::Instant::now() + IDLE_POLL,
+        ));
     }
 
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
@@ -257,7 +259,6 @@ impl ApplicationHandler for App<'_> {
                 if self.opts.frames.is_some_and(|n| self.presented >= n) {
                     event_loop.exit();
                 }
-                return;
             }
             WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
                 self.dirty = true;

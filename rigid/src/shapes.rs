@@ -87,7 +87,7 @@ pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, 
     };
     for (i, b) in scene.boundary.iter().enumerate() {
         match b {
-            Boundary::Tank { min, max } => {
+            Boundary::Tank { min, max, .. } => {
                 let (lo, hi) = (vec3(*min), vec3(*max));
                 let v = Vector::new;
                 // Floor, then the walls at -x, +x, -z, +z, each `t` thick outside the tank.
@@ -100,20 +100,16 @@ pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, 
                 out.push(slab(v(lo.x, lo.y, lo.z - t), v(hi.x, hi.y, lo.z)));
                 out.push(slab(v(lo.x, lo.y, hi.z), v(hi.x, hi.y, hi.z + t)));
             }
-            Boundary::Box { min, max } => out.push(slab(vec3(*min), vec3(*max))),
+            Boundary::Box { min, max, .. } => out.push(slab(vec3(*min), vec3(*max))),
             Boundary::Plane {
                 point,
                 normal,
                 size,
+                ..
             } => {
                 let n = vec3(*normal).normalize();
-                let helper = if n.x.abs() < 0.9 {
-                    Vector::X
-                } else {
-                    Vector::Y
-                };
-                let u = n.cross(helper).normalize();
-                let w = u.cross(n);
+                let (u, w) = common::scene::plane_axes(*normal);
+                let (u, w) = (vec3(u.to_array()), vec3(w.to_array()));
                 let rot = Rotation::from_mat3(&rapier3d::math::Matrix::from_cols(u, n, w));
                 out.push(
                     ColliderBuilder::cuboid(0.5 * size[0] as f32, 0.5 * t, 0.5 * size[1] as f32)
@@ -127,6 +123,7 @@ pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, 
                 image,
                 height,
                 formula,
+                ..
             } => {
                 let image = image.as_ref().map(|p| scene.base_dir.join(p));
                 let f = files::terrain_height(
@@ -168,6 +165,7 @@ pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, 
                 path,
                 scale,
                 translate,
+                ..
             } => {
                 let tris = files::read_obj(&scene.base_dir.join(path))
                     .map_err(|e| format!("boundary[{i}] (mesh): {e}"))?;

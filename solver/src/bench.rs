@@ -41,6 +41,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
         boundary: vec![Boundary::Tank {
             min: [0.0; 3],
             max: [5.0 * a, 3.0 * a, a],
+            slip: Default::default(),
         }],
         body: Vec::new(),
         coupling: Default::default(),

@@ -574,7 +574,9 @@ impl Simulation {
                             if VISCOSITY {
                                 // Relative to the sample's velocity (zero for static walls).
                                 let v_ib = if moving { vi - b.velocity(kb) } else { vi };
-                                let term = grad * (b.psi[kb] * v_ib.dot(x_ib) / (r2 + visc.eps_h2));
+                                // Free-slip boundaries take no tangential drag.
+                                let psi = b.psi[kb] * b.viscous_weight(kb);
+                                let term = grad * (psi * v_ib.dot(x_ib) / (r2 + visc.eps_h2));
                                 lap_b += term;
                                 a_ib -= term * (visc.boundary / rho[i]);
                             }

@@ -215,14 +215,26 @@ impl FluidBlock {
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Boundary {
     /// An open-top tank: floor at `min.y` and four walls; the fluid lives inside.
-    Tank { min: [f64; 3], max: [f64; 3] },
+    Tank {
+        min: [f64; 3],
+        max: [f64; 3],
+        #[serde(default)]
+        slip: Slip,
+    },
     /// A closed solid box (an obstacle); the fluid stays outside.
-    Box { min: [f64; 3], max: [f64; 3] },
+    Box {
+        min: [f64; 3],
+        max: [f64; 3],
+        #[serde(default)]
+        slip: Slip,
+    },
     /// A finite rectangle through `point` with normal `normal` and edge lengths `size`.
     Plane {
         point: [f64; 3],
         normal: [f64; 3],
         size: [f64; 2],
+        #[serde(default)]
+        slip: Slip,
     },
     /// Terrain y = f(x, z) over the rectangle [min, max] in (x, z), from a grayscale PNG
     /// (black = `height[0]`, white = `height[1]`) or from a formula in x and z.
@@ -235,6 +247,8 @@ pub enum Boundary {
         height: Option<[f64; 2]>,
         #[serde(default)]
         formula: Option<String>,
+        #[serde(default)]
+        slip: Slip,
     },
     /// A closed triangle mesh from an OBJ file, scaled then translated.
     Mesh {
@@ -243,7 +257,47 @@ pub enum Boundary {
         scale: f64,
         #[serde(default)]
         translate: [f64; 3],
+        #[serde(default)]
+        slip: Slip,
     },
+}
+
+/// How the fluid slides along a boundary.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Slip {
+    /// The boundary viscosity (`effects.viscosity.boundary`) drags the fluid
+    /// towards the wall's velocity.
+    #[default]
+    NoSlip,
+    /// No tangential drag: the boundary viscosity skips this boundary.
+    FreeSlip,
+}
+
+/// The in-plane axes of a plane boundary of `normal`: `size[0]` runs along the
+/// first (n x X, or n x Y when n is within 26 degrees of X), `size[1]` along the
+/// second (first x n). The solver, the rigid process and renderers all use these.
+pub fn plane_axes(normal: [f64; 3]) -> (glam::DVec3, glam::DVec3) {
+    let n = glam::DVec3::from(normal).normalize();
+    let helper = if n.x.abs() < 0.9 {
+        glam::DVec3::X
+    } else {
+        glam::DVec3::Y
+    };
+    let u = n.cross(helper).normalize();
+    (u, u.cross(n))
+}
+
+impl Boundary {
+    pub fn slip(&self) -> Slip {
+        match self {
+            Boundary::Tank { slip, .. }
+            | Boundary::Box { slip, .. }
+            | Boundary::Plane { slip, .. }
+            | Boundary::Heightfield { slip, .. }
+            | Boundary::Mesh { slip, .. } => *slip,
+        }
+    }
 }
 
 fn one() -> f64 {

@@ -225,7 +225,7 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
 
     for (i, b) in scene.boundary.iter().enumerate() {
         match b {
-            Boundary::Tank { min, max } | Boundary::Box { min, max } => {
+            Boundary::Tank { min, max, .. } | Boundary::Box { min, max, .. } => {
                 if c.ordered_box(item("boundary", i, "max"), min, max) {
                     let what = if matches!(b, Boundary::Tank { .. }) {
                         "tank"
@@ -248,6 +248,7 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                 point,
                 normal,
                 size,
+                ..
             } => {
                 c.finite(item("boundary", i, "point"), point);
                 if c.finite(item("boundary", i, "normal"), normal)
@@ -268,6 +269,7 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                 image,
                 height,
                 formula,
+                ..
             } => {
                 if c.finite(
                     item("boundary", i, "max"),
@@ -311,6 +313,7 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
                 path,
                 scale,
                 translate,
+                ..
             } => {
                 c.positive(item("boundary", i, "scale"), *scale, "a scale factor");
                 c.finite(item("boundary", i, "translate"), translate);

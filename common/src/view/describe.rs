@@ -132,7 +132,7 @@ fn checker_size(extent: f32) -> f32 {
 fn boundary_mesh(scene: &Scene, i: usize, b: &Boundary, checker: f32) -> Result<Mesh, String> {
     let name = format!("boundary[{i}]");
     Ok(match b {
-        Boundary::Tank { min, max } => {
+        Boundary::Tank { min, max, .. } => {
             // The inside of an open box: floor and four walls facing in, so that
             // back-face culling hides the walls between the camera and the water.
             let mut m = Mesh::new(&name, WALL);
@@ -150,7 +150,7 @@ fn boundary_mesh(scene: &Scene, i: usize, b: &Boundary, checker: f32) -> Result<
             }
             m
         }
-        Boundary::Box { min, max } => {
+        Boundary::Box { min, max, .. } => {
             let mut m = Mesh::new(&name, OBSTACLE);
             add_box(&mut m, v3(*min), v3(*max), false);
             m
@@ -159,10 +159,11 @@ fn boundary_mesh(scene: &Scene, i: usize, b: &Boundary, checker: f32) -> Result<
             point,
             normal,
             size,
+            ..
         } => {
             let n = v3(*normal).normalize();
-            let u = n.any_orthonormal_vector();
-            let v = n.cross(u);
+            let (u, v) = crate::scene::plane_axes(*normal);
+            let (u, v) = (u.as_vec3(), v.as_vec3());
             let (a, b) = (0.5 * size[0] as f32, 0.5 * size[1] as f32);
             let p = v3(*point);
             let mut m = Mesh::new(&name, WALL);
@@ -186,6 +187,7 @@ fn boundary_mesh(scene: &Scene, i: usize, b: &Boundary, checker: f32) -> Result<
             image,
             height,
             formula,
+            ..
         } => {
             let image = image.as_ref().map(|p| scene.base_dir.join(p));
             let f =
@@ -227,6 +229,7 @@ fn boundary_mesh(scene: &Scene, i: usize, b: &Boundary, checker: f32) -> Result<
             path,
             scale,
             translate,
+            ..
         } => {
             let tris = files::read_obj(&scene.base_dir.join(path))?;
             let t = v3(*translate);

@@ -109,11 +109,28 @@ pub struct BoundarySet {
     pub solids: Vec<Solid>,
     /// Samples dropped because they lay outside the grid.
     pub dropped: usize,
+    /// Whether each static boundary (by object index) is free-slip; empty when
+    /// all are no-slip, so that the common case reads nothing more.
+    pub free_slip: Vec<bool>,
 }
 
 impl BoundarySet {
     /// Samples every boundary of `scene` into a grid of the given geometry.
     pub fn build(scene: &Scene, kernel: &Kernel, mut grid: Grid) -> Result<Self, String> {
+        // Free-slip boundaries, by object index; empty when every wall is no-slip.
+        let free_slip: Vec<bool> = if scene
+            .boundary
+            .iter()
+            .any(|b| b.slip() == common::scene::Slip::FreeSlip)
+        {
+            scene
+                .boundary
+                .iter()
+                .map(|b| b.slip() == common::scene::Slip::FreeSlip)
+                .collect()
+        } else {
+            Vec::new()
+        };
         let spacing = scene.spacing;
         let mut x = Vec::new();
         let mut normal = Vec::new();
@@ -124,7 +141,7 @@ impl BoundarySet {
         for (i, b) in scene.boundary.iter().enumerate() {
             let mut pts = Vec::new();
             let (kind, two_sided, solid) = match b {
-                Boundary::Tank { min, max } => {
+                Boundary::Tank { min, max, .. } => {
                     // Samples half a spacing outside the walls: the fluid's first layer
                     // then starts one spacing from them, where the Akinci boundary
                     // restores nearly the rest density (a layer at half a spacing
@@ -134,7 +151,7 @@ impl BoundarySet {
                     shapes::sample_tank(&mut pts, DVec3::from(*min) - out, top, spacing);
                     ("tank", false, Solid::None)
                 }
-                Boundary::Box { min, max } => {
+                Boundary::Box { min, max, .. } => {
                     let out = DVec3::splat(0.5 * spacing);
                     shapes::sample_box(
                         &mut pts,
@@ -155,6 +172,7 @@ impl BoundarySet {
                     point,
                     normal,
                     size,
+                    ..
                 } => {
                     shapes::sample_plane(
                         &mut pts,
@@ -171,6 +189,7 @@ impl BoundarySet {
                     image,
                     height,
                     formula,
+                    ..
                 } => {
                     let image = image.as_ref().map(|p| scene.base_dir.join(p));
                     let hf = common::scene::files::terrain_height(
@@ -189,6 +208,7 @@ impl BoundarySet {
                     path,
                     scale,
                     translate,
+                    ..
                 } => {
                     let m = TriangleMesh::load_obj(
                         &scene.base_dir.join(path),
@@ -251,7 +271,21 @@ impl BoundarySet {
             body_count: 0,
             solids,
             dropped,
+            free_slip,
         })
+    }
+
+    /// The boundary viscosity's weight for sample `kb`: 0 on a free-slip
+    /// boundary, 1 elsewhere (bodies are no-slip).
+    #[inline(always)]
+    pub fn viscous_weight(&self, kb: usize) -> f32 {
+        if self.free_slip.is_empty() {
+            return 1.0;
+        }
+        match self.free_slip.get(self.object[kb] as usize) {
+            Some(true) => 0.0,
+            _ => 1.0,
+        }
     }
 
     pub fn len(&self) -> usize {

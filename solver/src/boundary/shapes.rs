@@ -78,9 +78,7 @@ pub fn sample_plane(
     spacing: f64,
 ) {
     let n = normal.normalize();
-    let helper = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-    let u = n.cross(helper).normalize();
-    let w = n.cross(u);
+    let (u, w) = common::scene::plane_axes(normal.to_array());
     let (u, w) = (u * size[0], w * size[1]);
     sample_rect(out, point - 0.5 * (u + w), u, w, n, spacing);
 }

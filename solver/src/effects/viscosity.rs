@@ -69,7 +69,8 @@ impl Effect for Viscosity {
                             let x_ib = xi - b.x[kb];
                             let r2 = x_ib.length_squared();
                             let grad = view.kernel.grad_w(x_ib, r2.sqrt());
-                            lap_b += grad * (b.psi[kb] * vi.dot(x_ib) / (r2 + self.eps_h2));
+                            let psi = b.psi[kb] * b.viscous_weight(kb);
+                            lap_b += grad * (psi * vi.dot(x_ib) / (r2 + self.eps_h2));
                         }
                         lap += lap_b * (factor_b / rho[i]);
                     }
