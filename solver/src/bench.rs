@@ -32,6 +32,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
                 boundary: 0.0,
             }),
             xsph: None,
+            surface_tension: None,
         },
         fluid: vec![FluidBlock::Box {
             min: [0.0; 3],

@@ -146,6 +146,22 @@ pub struct Effects {
     pub viscosity: Option<Viscosity>,
     /// XSPH velocity smoothing (Monaghan 1989), `[effects.xsph]`.
     pub xsph: Option<Xsph>,
+    /// Surface tension (Akinci et al. 2013), `[effects.surface_tension]`.
+    pub surface_tension: Option<SurfaceTension>,
+}
+
+/// Surface tension by cohesion and curvature (Akinci, Akinci & Teschner 2013).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurfaceTension {
+    /// Akinci's gamma, the strength of both terms.
+    pub gamma: f64,
+}
+
+impl Default for SurfaceTension {
+    fn default() -> Self {
+        Self { gamma: 1.0 }
+    }
 }
 
 /// XSPH velocity smoothing: v_i += epsilon sum_j (m_j / rho_ij) (v_j - v_i) W_ij.

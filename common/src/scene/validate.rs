@@ -361,6 +361,13 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
             "must be in [0, 1] (Monaghan's epsilon; 0.5 is usual)",
         );
     }
+    if let Some(st) = &scene.effects.surface_tension {
+        c.non_negative(
+            key(&["effects", "surface_tension", "gamma"]),
+            st.gamma,
+            "Akinci 2013's surface tension strength; 0 turns it off",
+        );
+    }
     check_render(&mut c, &scene.render);
     c.issues
 }

@@ -2,6 +2,7 @@
 //! SPlisHSPlasH). A scene switches an effect on; an effect that is off is never
 //! constructed, so it costs no pass and no memory.
 
+pub mod surface_tension;
 pub mod viscosity;
 pub mod xsph;
 
@@ -85,6 +86,14 @@ pub fn effects_for(scene: &Scene) -> Vec<Box<dyn Effect>> {
         effects.push(Box::new(viscosity::Viscosity::new(
             v.fluid as f32,
             v.boundary as f32,
+            scene.support_radius() as f32,
+        )));
+    }
+    if let Some(st) = &scene.effects.surface_tension
+        && st.gamma > 0.0
+    {
+        effects.push(Box::new(surface_tension::SurfaceTension::new(
+            st.gamma as f32,
             scene.support_radius() as f32,
         )));
     }
