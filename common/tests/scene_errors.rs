@@ -298,6 +298,19 @@ fn bad_render_settings_are_named_with_what_is_allowed() {
         assert!(e.message.contains(message), "{e}");
         assert!(e.line.is_some(), "{e}");
     }
+    let e = error(&format!(
+        "{GOOD}\n[[emitter]]\nshape = \"circle\"\ncenter = [0.5, 0.5, 0.5]\ndirection = [0.0, -1.0, 0.0]\nspeed = 1.0\n"
+    ));
+    assert_eq!(e.key, "emitter[0].radius", "{e}");
+    assert!(e.message.contains("needs `radius`"), "{e}");
+    let e = error(&format!(
+        "{GOOD}\n[[emitter]]\nshape = \"rectangle\"\ncenter = [0.5, 0.5, 0.5]\ndirection = [0.0, 0.0, 0.0]\nspeed = 1.0\nsize = [0.1, 0.1]\n"
+    ));
+    assert_eq!(e.key, "emitter[0].direction", "{e}");
+    let e = error(&format!(
+        "{GOOD}\n[[sink]]\nmin = [0.5, 0.5, 0.5]\nmax = [0.4, 0.6, 0.6]\n"
+    ));
+    assert_eq!(e.key, "sink[0].max", "{e}");
     let e = error(&format!("{GOOD}\n[effects.xsph]\nepsilon = 1.5\n"));
     assert_eq!(e.key, "effects.xsph.epsilon", "{e}");
     assert!(e.message.contains("[0, 1]"), "{e}");

@@ -45,6 +45,8 @@ pub fn dam_break_scene(target: usize) -> Scene {
             slip: Default::default(),
         }],
         body: Vec::new(),
+        emitter: Vec::new(),
+        sink: Vec::new(),
         coupling: Default::default(),
         output: Output {
             duration: 1.0,

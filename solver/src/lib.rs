@@ -9,6 +9,7 @@ pub mod bench;
 pub mod boundary;
 pub mod coupling;
 pub mod effects;
+pub mod emitters;
 pub mod export;
 pub mod fluid;
 pub mod grid;

@@ -192,6 +192,8 @@ pub struct Simulation {
     pub step: u64,
     /// Fluid particles removed at start because they began in or against a boundary.
     pub removed_at_start: usize,
+    /// Inlets and outflows, when the scene has any.
+    pub emitters: Option<crate::emitters::Emitters>,
     pub times: PhaseTimes,
     pub stats: RunStats,
 }
@@ -218,7 +220,7 @@ impl Simulation {
             );
         }
         let n = x.len();
-        let fluid = FluidSet {
+        let mut fluid = FluidSet {
             x,
             v,
             a: vec![Vec3::ZERO; n],
@@ -226,6 +228,20 @@ impl Simulation {
             p_over_rho2: vec![0.0; n],
             mass: lattice_mass(params.rho0, params.spacing, &kernel),
         };
+        // Emitters add particles during the run: room for all of them now, so
+        // that the arrays never reallocate in the step.
+        let emitters = crate::emitters::Emitters::new(scene, fluid.mass, params.rho0);
+        let extra = emitters
+            .as_ref()
+            .map(|e| e.capacity_needed(scene.output.duration))
+            .unwrap_or(0);
+        if extra > 0 {
+            fluid.x.reserve_exact(extra);
+            fluid.v.reserve_exact(extra);
+            fluid.a.reserve_exact(extra);
+            fluid.rho.reserve_exact(extra);
+            fluid.p_over_rho2.reserve_exact(extra);
+        }
         let effects = effects_for(scene);
         let times = PhaseTimes {
             effects: effects
@@ -243,9 +259,9 @@ impl Simulation {
             neighbours: NeighbourLists::default(),
             effects,
             grid,
-            cell: vec![0; n],
-            perm: vec![0; n],
-            scratch: vec![Vec3::ZERO; n],
+            cell: Vec::with_capacity(n + extra),
+            perm: Vec::with_capacity(n + extra),
+            scratch: Vec::with_capacity(n + extra),
             reaction_scratch: vec![[DVec3::ZERO; 2]; n.div_ceil(BLOCK) * objects],
             boundary_force: vec![DVec3::ZERO; objects],
             boundary_moment: vec![DVec3::ZERO; objects],
@@ -257,9 +273,11 @@ impl Simulation {
             t: 0.0,
             step: 0,
             removed_at_start,
+            emitters,
             times,
             stats: RunStats::default(),
         };
+        sim.fit_sort_buffers();
         if sim.bodies.is_some() {
             // The same rapier world in this process until a process link replaces it.
             let world = rigid::RigidWorld::new(scene)?;
@@ -348,6 +366,11 @@ impl Simulation {
         let clamped = self.integrate(dt);
         let t5 = Instant::now();
         self.t += dt as f64;
+        if let Some(e) = self.emitters.as_mut()
+            && e.update(&mut self.fluid, self.t, dt as f64, self.params.rho0)
+        {
+            self.fit_sort_buffers();
+        }
         self.step += 1;
         self.receive_body_poses()?;
         self.times.neighbours += t1 - t0;
@@ -407,6 +430,14 @@ impl Simulation {
 
     /// Step 1: counting sort into the grid, reorder the particle arrays along the
     /// Morton curve, rebuild the neighbour lists.
+    /// Sizes the sort buffers to the particle count (within their reserved capacity).
+    fn fit_sort_buffers(&mut self) {
+        let n = self.fluid.len();
+        self.cell.resize(n, 0);
+        self.perm.resize(n, 0);
+        self.scratch.resize(n, Vec3::ZERO);
+    }
+
     fn update_neighbourhood(&mut self) {
         self.grid
             .sort(&self.fluid.x, &mut self.cell, &mut self.perm);

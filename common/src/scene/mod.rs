@@ -47,6 +47,12 @@ pub struct Scene {
     /// Dynamic rigid bodies, simulated by the rigid process and coupled to the fluid.
     #[serde(default)]
     pub body: Vec<Body>,
+    /// Inlets that add fluid during the run.
+    #[serde(default)]
+    pub emitter: Vec<Emitter>,
+    /// Outflow regions that remove the fluid entering them.
+    #[serde(default)]
+    pub sink: Vec<Sink>,
     /// How the fluid and the bodies exchange forces and poses.
     #[serde(default)]
     pub coupling: Coupling,
@@ -276,6 +282,47 @@ pub enum Boundary {
         #[serde(default)]
         slip: Slip,
     },
+}
+
+/// The opening of an emitter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EmitterShape {
+    /// `size` = [a, b] along the plane axes of `direction` (see [`plane_axes`]).
+    Rectangle,
+    /// `radius`.
+    Circle,
+}
+
+/// An inlet: fluid enters through an opening centred on `center`, along
+/// `direction`, at `speed`, one layer of particles per spacing travelled, so
+/// that it adds rho0 * area * speed kilograms per second.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Emitter {
+    pub shape: EmitterShape,
+    pub center: [f64; 3],
+    /// Direction of the inflow (need not be normalised).
+    pub direction: [f64; 3],
+    /// Inflow speed, m/s.
+    pub speed: f64,
+    #[serde(default)]
+    pub size: Option<[f64; 2]>,
+    #[serde(default)]
+    pub radius: Option<f64>,
+    /// Simulated time the inflow starts and stops, s (default: the whole run).
+    #[serde(default)]
+    pub start: f64,
+    #[serde(default)]
+    pub stop: Option<f64>,
+}
+
+/// An outflow region: fluid particles inside the box [min, max] are removed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sink {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
 }
 
 /// How the fluid slides along a boundary.

@@ -368,6 +368,63 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
             "Akinci 2013's surface tension strength; 0 turns it off",
         );
     }
+    for (i, e) in scene.emitter.iter().enumerate() {
+        c.positive(
+            item("emitter", i, "speed"),
+            e.speed,
+            "the inflow speed, m/s",
+        );
+        let d = e.direction;
+        if c.finite(item("emitter", i, "direction"), &d) && d.iter().all(|v| *v == 0.0) {
+            c.fail(
+                item("emitter", i, "direction"),
+                "must not be zero: the way the fluid flows in",
+            );
+        }
+        if domain_ok {
+            c.inside_domain(
+                item("emitter", i, "center"),
+                scene,
+                e.center,
+                e.center,
+                "emitter",
+            );
+        }
+        match e.shape {
+            super::EmitterShape::Rectangle => match e.size {
+                Some(sz) => {
+                    for v in sz {
+                        c.positive(
+                            item("emitter", i, "size"),
+                            v,
+                            "edge lengths of the opening, m",
+                        );
+                    }
+                }
+                None => c.fail(
+                    item("emitter", i, "size"),
+                    "a rectangle emitter needs `size` = [a, b]",
+                ),
+            },
+            super::EmitterShape::Circle => match e.radius {
+                Some(r) => c.positive(item("emitter", i, "radius"), r, "the opening's radius, m"),
+                None => c.fail(
+                    item("emitter", i, "radius"),
+                    "a circle emitter needs `radius`",
+                ),
+            },
+        }
+        c.non_negative(item("emitter", i, "start"), e.start, "simulated seconds");
+        if let Some(stop) = e.stop
+            && c.finite(item("emitter", i, "stop"), &[stop])
+            && stop <= e.start
+        {
+            c.fail(item("emitter", i, "stop"), "must be after `start`");
+        }
+    }
+    for (i, s) in scene.sink.iter().enumerate() {
+        c.ordered_box(item("sink", i, "max"), &s.min, &s.max);
+    }
     check_render(&mut c, &scene.render);
     c.issues
 }

@@ -29,6 +29,8 @@ pub struct Summary {
     pub effects: Vec<String>,
     /// Body names and how they were coupled, when the scene has bodies.
     pub bodies: Option<(Vec<String>, &'static str)>,
+    /// Particles added by emitters and removed by sinks, when the scene has any.
+    pub inflow: Option<(u64, u64)>,
 }
 
 impl Summary {
@@ -63,6 +65,7 @@ impl Summary {
                 .bodies
                 .as_ref()
                 .map(|b| (b.names.clone(), sim.coupling().unwrap_or("not coupled"))),
+            inflow: sim.emitters.as_ref().map(|e| (e.emitted, e.drained)),
         }
     }
 }
@@ -90,6 +93,12 @@ impl fmt::Display for Summary {
                 self.effects.join(", ")
             }
         )?;
+        if let Some((added, removed)) = self.inflow {
+            writeln!(
+                f,
+                "inflow         {added} particles added by emitters, {removed} removed by sinks (fluid count above: at the end)"
+            )?;
+        }
         if let Some((names, how)) = &self.bodies {
             writeln!(
                 f,

@@ -1,0 +1,119 @@
+//! Emitters and sinks: an inlet adds rho0 * area * speed kilograms per second,
+//! a sink removes what enters it, and the particle arrays grow and shrink
+//! inside the room reserved at start (no reallocation during the run).
+
+use common::scene::parse_scene;
+use solver::simulation::Simulation;
+
+fn scene(opening: &str, sink: bool) -> String {
+    let mut s = format!(
+        r#"
+spacing = 0.01
+[domain]
+min = [-0.02, -0.02, -0.02]
+max = [0.42, 0.42, 0.22]
+[physics]
+max_speed = 3.0
+[[fluid]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.05, 0.2]
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.4, 0.2]
+[[emitter]]
+center = [0.1, 0.3, 0.1]
+direction = [0.0, -1.0, 0.0]
+speed = 1.0
+{opening}
+[output]
+duration = 0.2
+"#
+    );
+    if sink {
+        s += "[[sink]]\nmin = [0.3, 0.0, 0.0]\nmax = [0.4, 0.4, 0.2]\n";
+    }
+    s
+}
+
+/// Runs 0.2 s; returns the emitted mass per second, measured between the first
+/// and the last layer (the times at which the emitted count steps up), and the
+/// simulation.
+fn run(opening: &str, sink: bool) -> (f64, Simulation) {
+    let s = parse_scene(
+        &scene(opening, sink),
+        std::path::Path::new("inlet.toml"),
+        &[],
+    )
+    .unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    // (The sort swaps buffers between arrays of equal room, so compare room, not addresses.)
+    let capacity = [
+        sim.fluid.x.capacity(),
+        sim.fluid.v.capacity(),
+        sim.fluid.rho.capacity(),
+    ];
+    let mut steps_up = Vec::new();
+    let mut last = 0;
+    while sim.t < 0.2 {
+        sim.step(0.2 - sim.t).unwrap_or_else(|e| panic!("{e}"));
+        let emitted = sim.emitters.as_ref().unwrap().emitted;
+        if emitted != last {
+            steps_up.push((sim.t, emitted));
+            last = emitted;
+        }
+    }
+    assert_eq!(
+        [
+            sim.fluid.x.capacity(),
+            sim.fluid.v.capacity(),
+            sim.fluid.rho.capacity()
+        ],
+        capacity,
+        "the arrays were reallocated"
+    );
+    let (t0, n0) = steps_up[0];
+    let (t1, n1) = *steps_up.last().unwrap();
+    let rate = (n1 - n0) as f64 * sim.fluid.mass as f64 / (t1 - t0);
+    (rate, sim)
+}
+
+#[test]
+fn an_inlet_adds_rho0_area_speed_per_second() {
+    for (opening, area) in [
+        ("shape = \"rectangle\"\nsize = [0.05, 0.04]", 0.05 * 0.04),
+        (
+            "shape = \"circle\"\nradius = 0.03",
+            std::f64::consts::PI * 0.03 * 0.03,
+        ),
+    ] {
+        let (rate, sim) = run(opening, false);
+        let expected = 1000.0 * area * 1.0;
+        let error = (rate - expected).abs() / expected;
+        eprintln!(
+            "{opening:?}: {rate:.4} kg/s, rho0 A v = {expected:.4} kg/s ({:.2} %)",
+            100.0 * error
+        );
+        assert!(
+            error < 0.02,
+            "{opening}: {rate} kg/s against {expected} kg/s"
+        );
+        let initial = 40 * 5 * 20;
+        assert!(sim.fluid.len() > initial, "no particle was added");
+    }
+}
+
+#[test]
+fn a_sink_removes_the_fluid_that_enters_it() {
+    let (_, sim) = run("shape = \"rectangle\"\nsize = [0.05, 0.05]", true);
+    let e = sim.emitters.as_ref().unwrap();
+    // The sink covers the quarter of the tank at x >= 0.3, where a quarter of the
+    // initial layer sits: removed at once.
+    assert!(e.drained >= 40 * 5 * 20 / 4, "drained {}", e.drained);
+    assert_eq!(sim.fluid.len() as u64, 40 * 5 * 20 + e.emitted - e.drained);
+    assert!(
+        sim.fluid.x.iter().all(|x| x.x < 0.3),
+        "a particle is left in the sink"
+    );
+}
