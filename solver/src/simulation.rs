@@ -138,6 +138,12 @@ impl std::fmt::Display for StepError {
     }
 }
 
+/// Compression (rho / rho0 - 1) beyond which a step is a blow-up. The speed of
+/// sound is chosen for about 1 % (c0 = 10 v_max); at 100 % Tait's equation
+/// (gamma 7) gives 127 k1 of pressure, far past what the acoustic time step
+/// resolves, and no stable run comes near it.
+pub const BLOW_UP_COMPRESSION: f32 = 1.0;
+
 /// A numerical blow-up: a non-finite or runaway state.
 #[derive(Debug, Clone)]
 pub struct BlowUp {
@@ -328,6 +334,27 @@ impl Simulation {
         self.update_neighbourhood();
         let t1 = Instant::now();
         let (density_error_mean, density_error_max) = self.compute_density_pressure();
+        if !(density_error_max <= BLOW_UP_COMPRESSION) {
+            // Rare path: find the most compressed particle for the diagnostic.
+            let worst = self
+                .fluid
+                .rho
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(i, _)| i)
+                .unwrap_or(0);
+            return Err(StepError::BlowUp(self.blow_up(
+                worst,
+                &format!(
+                    "density {:.0} % above rest (the bound is {:.0} %; WCSPH keeps it near 1 %): \
+                     the time step is too large for the speed of sound (lower physics.cfl or \
+                     physics.dt, or raise physics.c0_factor)",
+                    100.0 * density_error_max,
+                    100.0 * BLOW_UP_COMPRESSION
+                ),
+            )));
+        }
         if self.params.extrapolate_boundary_pressure {
             self.extrapolate_boundary_pressure();
         }

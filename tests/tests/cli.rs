@@ -393,3 +393,77 @@ fn a_failing_fluid_process_is_named_with_its_error_output() {
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn a_blow_up_stops_the_run_with_a_diagnostic_and_keeps_the_frames_written() {
+    // A fixed step 50 times the acoustic bound (about 2e-4 s at this spacing).
+    let dir = temp_dir("blow-up");
+    let export = dir.join("out");
+    let out = wcsph()
+        .args([
+            "run",
+            "--renderer",
+            "none",
+            "scenes/dam_break.toml",
+            "--quiet",
+        ])
+        .args(["--set", "spacing=0.01", "--set", "physics.dt=0.01"])
+        .args(["--export", export.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    for part in [
+        "blow-up at step",
+        "particle",
+        "density",
+        "rho = ",
+        "fluid neighbours",
+        "lower physics.cfl",
+    ] {
+        assert!(stderr.contains(part), "`{part}` missing from: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // Every frame listed before the blow-up is complete on disk.
+    let csv = std::fs::read_to_string(export.join("frames.csv")).unwrap();
+    let frames: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(!frames.is_empty(), "no frame kept");
+    for line in frames {
+        let frame: u64 = line.split(',').next().unwrap().parse().unwrap();
+        let ply = std::fs::read(export.join(format!("fluid_{frame:05}.ply"))).unwrap();
+        let header_end = ply.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+        let head = String::from_utf8_lossy(&ply[..header_end]);
+        let n: usize = head
+            .lines()
+            .find_map(|l| l.strip_prefix("element vertex "))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(ply.len() - header_end, n * 32, "frame {frame} is truncated");
+    }
+}
+
+#[test]
+fn a_time_step_at_the_acoustic_bound_stays_stable() {
+    // cfl = 1: dt = h / (c0 + v_max), the bound itself (the default is 0.4 of it).
+    let out = wcsph()
+        .args([
+            "run",
+            "--renderer",
+            "none",
+            "scenes/dam_break.toml",
+            "--quiet",
+        ])
+        .args([
+            "--set",
+            "spacing=0.01",
+            "--set",
+            "physics.cfl=1.0",
+            "--set",
+            "output.duration=0.5",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+}
