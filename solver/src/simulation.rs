@@ -334,7 +334,7 @@ impl Simulation {
         self.update_neighbourhood();
         let t1 = Instant::now();
         let (density_error_mean, density_error_max) = self.compute_density_pressure();
-        if !(density_error_max <= BLOW_UP_COMPRESSION) {
+        if density_error_max > BLOW_UP_COMPRESSION || density_error_max.is_nan() {
             // Rare path: find the most compressed particle for the diagnostic.
             let worst = self
                 .fluid
