@@ -331,6 +331,7 @@ impl Simulation {
     /// One step of at most `max_dt` seconds.
     pub fn step(&mut self, max_dt: f64) -> Result<StepReport, StepError> {
         let t0 = Instant::now();
+        let particles = self.fluid.len() as u64;
         self.update_neighbourhood();
         let t1 = Instant::now();
         let (density_error_mean, density_error_max) = self.compute_density_pressure();
@@ -414,6 +415,7 @@ impl Simulation {
             clamped,
         };
         self.stats.record(&report);
+        self.stats.particle_steps += particles;
         Ok(report)
     }
 

@@ -14,6 +14,8 @@ pub struct RunStats {
     pub density_error_max: f32,
     /// Particle-steps on which the domain box stopped a particle.
     pub clamped: u64,
+    /// Fluid particle-steps taken (the count can change with emitters and sinks).
+    pub particle_steps: u64,
 }
 
 impl RunStats {

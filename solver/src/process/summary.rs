@@ -54,7 +54,7 @@ impl Summary {
             limits: sim.stats.limits_summary(),
             wall,
             setup,
-            particle_steps_per_second: sim.fluid.len() as f64 * sim.step as f64
+            particle_steps_per_second: sim.stats.particle_steps as f64
                 / wall.as_secs_f64().max(1e-9),
             density_error_mean: sim.stats.density_error_mean(),
             density_error_max: sim.stats.density_error_max,
