@@ -53,6 +53,23 @@ fn wcsph(args: &[&str]) -> Command {
     c
 }
 
+/// Runs `scene` quietly with `--renderer COMMAND` and `extra` arguments; whether it succeeded.
+fn run_with_renderer(scene: &Path, command: &str, extra: &[&str]) -> bool {
+    let mut args = vec![
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        command,
+    ];
+    args.extend_from_slice(extra);
+    wcsph(&args)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap()
+        .success()
+}
+
 /// The PNG frames in `dir`, sorted, with their sizes.
 fn frames(dir: &Path) -> Vec<(PathBuf, (u32, u32), Vec<u8>)> {
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -179,19 +196,11 @@ fn a_renderer_command_gets_the_run_prefix() {
     let scene = scene_file(&dir);
     let file = dir.join("prefix.txt");
     let command = format!("echo \"$WCSPH_SERVICE_PREFIX\" > '{}'", file.display());
-    let status = wcsph(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--quiet",
-        "--renderer",
+    assert!(run_with_renderer(
+        &scene,
         &command,
-        "--set",
-        "output.duration=0.05",
-    ])
-    .stdout(Stdio::null())
-    .status()
-    .unwrap();
-    assert!(status.success());
+        &["--set", "output.duration=0.05"]
+    ));
     let prefix = std::fs::read_to_string(&file).unwrap();
     assert!(prefix.trim().starts_with("wcsph/run-"), "{prefix}");
 }
@@ -203,19 +212,11 @@ fn a_renderer_that_hangs_does_not_hold_the_simulation_up() {
     let export = dir.join("export");
     let stall = format!("'{}' render --stall", wcsph_bin().display());
     let start = Instant::now();
-    let status = wcsph(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--quiet",
-        "--renderer",
+    assert!(run_with_renderer(
+        &scene,
         &stall,
-        "--export",
-        export.to_str().unwrap(),
-    ])
-    .stdout(Stdio::null())
-    .status()
-    .unwrap();
-    assert!(status.success());
+        &["--export", export.to_str().unwrap()]
+    ));
     // Every frame was published and exported although the renderer took none,
     // and the hanging renderer let the run end (a generous bound against a hang).
     let csv = std::fs::read_to_string(export.join("frames.csv")).unwrap();
@@ -333,19 +334,11 @@ fn the_vtk_consumer_writes_a_series_paraview_opens() {
         consumer.display()
     );
     let command = format!("'{}' --out '{}'", consumer.display(), out.display());
-    let status = wcsph(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--quiet",
-        "--renderer",
+    assert!(run_with_renderer(
+        &scene,
         &command,
-        "--set",
-        "output.duration=0.2",
-    ])
-    .stdout(Stdio::null())
-    .status()
-    .unwrap();
-    assert!(status.success());
+        &["--set", "output.duration=0.2"]
+    ));
     let pvd = std::fs::read_to_string(out.join("fluid.pvd")).unwrap();
     let files: Vec<&str> = pvd
         .lines()
