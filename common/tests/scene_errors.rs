@@ -314,6 +314,19 @@ fn bad_render_settings_are_named_with_what_is_allowed() {
     let e = error(&format!("{GOOD}\n[effects.xsph]\nepsilon = 1.5\n"));
     assert_eq!(e.key, "effects.xsph.epsilon", "{e}");
     assert!(e.message.contains("[0, 1]"), "{e}");
+    // Density diffusion is a term of the continuity equation: the error says how to switch it on.
+    let e = error(&format!(
+        "{GOOD}\n[effects.density_diffusion]\ndelta = 0.1\n"
+    ));
+    assert_eq!(e.key, "effects.density_diffusion", "{e}");
+    assert!(
+        e.message.contains("physics.density = \"continuity\""),
+        "{e}"
+    );
+    let e = error(&format!(
+        "{GOOD}\n[effects.density_diffusion]\ndelta = -0.1\n"
+    ));
+    assert_eq!(e.key, "effects.density_diffusion.delta", "{e}");
     let e = error(&format!("{GOOD}\n[render]\nshadow = false\n"));
     assert_eq!(e.kind, SceneErrorKind::UnknownKey);
     assert!(e.to_string().contains("shadows"), "{e}");

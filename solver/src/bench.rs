@@ -33,6 +33,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
             }),
             xsph: None,
             surface_tension: None,
+            density_diffusion: None,
         },
         fluid: vec![FluidBlock::Box {
             min: [0.0; 3],

@@ -21,6 +21,9 @@ pub struct FluidSet {
     /// p_i / rho_i^2, the per-particle factor of eq. (7). The pressure p_i itself
     /// is a function of rho_i (eq. 6, `Params::pressure`), computed where needed.
     pub p_over_rho2: Vec<f32>,
+    /// drho_i/dt of the current step, kg/m^3/s (only with the continuity equation;
+    /// empty with summation density).
+    pub drho: Vec<f32>,
     /// Mass of every particle, kg.
     pub mass: f32,
 }
@@ -37,7 +40,7 @@ impl FluidSet {
     /// Heap bytes held by the arrays.
     pub fn heap_bytes(&self) -> usize {
         12 * (self.x.capacity() + self.v.capacity() + self.a.capacity())
-            + 4 * (self.rho.capacity() + self.p_over_rho2.capacity())
+            + 4 * (self.rho.capacity() + self.p_over_rho2.capacity() + self.drho.capacity())
     }
 }
 

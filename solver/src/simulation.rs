@@ -24,7 +24,10 @@ use common::scene::Scene;
 use crate::boundary::BoundarySet;
 use crate::boundary::bodies::Bodies;
 use crate::coupling::{InProcess, RigidLink};
-use crate::effects::{Effect, PairTerm, Stage, StepView, ViscosityTerm, effects_for};
+use crate::effects::density_diffusion::DensityDiffusion;
+use crate::effects::{
+    Effect, PairTerm, Stage, StepView, ViscosityTerm, density_diffusion_for, effects_for,
+};
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
 use crate::grid::{Grid, permute};
 use crate::kernel::Kernel;
@@ -53,6 +56,8 @@ pub struct Params {
     pub fixed_dt: Option<f32>,
     pub domain_min: Vec3,
     pub domain_max: Vec3,
+    /// Density from the continuity equation (integrated) instead of summation (eq. 5).
+    pub continuity: bool,
 }
 
 impl Params {
@@ -74,6 +79,7 @@ impl Params {
             fixed_dt: scene.physics.dt.map(|d| d as f32),
             domain_min: DVec3::from(scene.domain.min).as_vec3(),
             domain_max: DVec3::from(scene.domain.max).as_vec3(),
+            continuity: scene.physics.density == common::scene::DensityMethod::Continuity,
         }
     }
 
@@ -171,10 +177,14 @@ pub struct Simulation {
     pub boundary: BoundarySet,
     pub neighbours: NeighbourLists,
     pub effects: Vec<Box<dyn Effect>>,
+    /// Density diffusion (delta-SPH), a term of the continuity pass, when switched on.
+    pub density_diffusion: Option<DensityDiffusion>,
     grid: Grid,
     cell: Vec<u32>,
     perm: Vec<u32>,
     scratch: Vec<Vec3>,
+    /// For reordering the densities (only with the continuity equation).
+    scalar_scratch: Vec<f32>,
     /// Per block, per boundary object: force of the fluid on that object and its
     /// moment about the origin.
     reaction_scratch: Vec<[DVec3; 2]>,
@@ -192,6 +202,9 @@ pub struct Simulation {
     /// Forces of the last step on each body, as sent.
     pub body_forces: Vec<BodyForce>,
     states: Vec<BodyState>,
+    /// The time step the last step took (0 before the first), s: the continuity
+    /// equation advances the density over it at the start of the next.
+    last_dt: f32,
     /// Simulated time, s.
     pub t: f64,
     /// Steps taken.
@@ -230,8 +243,14 @@ impl Simulation {
             x,
             v,
             a: vec![Vec3::ZERO; n],
+            // The continuity equation integrates from rest density; summation overwrites it.
             rho: vec![params.rho0; n],
             p_over_rho2: vec![0.0; n],
+            drho: if params.continuity {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
             mass: lattice_mass(params.rho0, params.spacing, &kernel),
         };
         // Emitters add particles during the run: room for all of them now, so
@@ -247,15 +266,22 @@ impl Simulation {
             fluid.a.reserve_exact(extra);
             fluid.rho.reserve_exact(extra);
             fluid.p_over_rho2.reserve_exact(extra);
+            if params.continuity {
+                fluid.drho.reserve_exact(extra);
+            }
         }
         let effects = effects_for(scene);
+        let density_diffusion = density_diffusion_for(scene);
         let times = PhaseTimes {
             effects: effects
                 .iter()
-                .map(|e| (e.name(), Duration::ZERO, 0))
+                .map(|e| e.name())
+                .chain(density_diffusion.as_ref().map(|d| d.name()))
+                .map(|name| (name, Duration::ZERO, 0))
                 .collect(),
             ..Default::default()
         };
+        let continuity = params.continuity;
         let objects = boundary.objects.len();
         let mut sim = Self {
             params,
@@ -264,10 +290,16 @@ impl Simulation {
             boundary,
             neighbours: NeighbourLists::default(),
             effects,
+            density_diffusion,
             grid,
             cell: Vec::with_capacity(n + extra),
             perm: Vec::with_capacity(n + extra),
             scratch: Vec::with_capacity(n + extra),
+            scalar_scratch: if continuity {
+                Vec::with_capacity(n + extra)
+            } else {
+                Vec::new()
+            },
             reaction_scratch: vec![[DVec3::ZERO; 2]; n.div_ceil(BLOCK) * objects],
             boundary_force: vec![DVec3::ZERO; objects],
             boundary_moment: vec![DVec3::ZERO; objects],
@@ -277,6 +309,7 @@ impl Simulation {
             boundary_dp: Vec::new(),
             bodies,
             t: 0.0,
+            last_dt: 0.0,
             step: 0,
             removed_at_start,
             emitters,
@@ -292,7 +325,7 @@ impl Simulation {
         }
         // Densities and pressures of the initial state, for the first frame.
         sim.update_neighbourhood();
-        sim.compute_density_pressure();
+        sim.density_pressure();
         Ok(sim)
     }
 
@@ -334,7 +367,7 @@ impl Simulation {
         let particles = self.fluid.len() as u64;
         self.update_neighbourhood();
         let t1 = Instant::now();
-        let (density_error_mean, density_error_max) = self.compute_density_pressure();
+        let (density_error_mean, density_error_max) = self.density_pressure();
         if density_error_max > BLOW_UP_COMPRESSION || density_error_max.is_nan() {
             // Rare path: find the most compressed particle for the diagnostic.
             let worst = self
@@ -465,6 +498,9 @@ impl Simulation {
         self.cell.resize(n, 0);
         self.perm.resize(n, 0);
         self.scratch.resize(n, Vec3::ZERO);
+        if self.params.continuity {
+            self.scalar_scratch.resize(n, 0.0);
+        }
     }
 
     fn update_neighbourhood(&mut self) {
@@ -472,6 +508,10 @@ impl Simulation {
             .sort(&self.fluid.x, &mut self.cell, &mut self.perm);
         permute(&mut self.fluid.x, &mut self.scratch, &self.perm);
         permute(&mut self.fluid.v, &mut self.scratch, &self.perm);
+        if self.params.continuity {
+            // Integrated, not recomputed: the densities travel with their particles.
+            permute(&mut self.fluid.rho, &mut self.scalar_scratch, &self.perm);
+        }
         let b = &self.boundary;
         self.neighbours.build(
             &self.fluid.x,
@@ -483,7 +523,31 @@ impl Simulation {
         );
     }
 
-    /// Step 2: rho_i = sum_j m_j W_ij + sum_b psi_b W_ib (eq. 5 with Akinci 2012, eq. 4),
+    /// Step 2: the density by summation or, when the scene asks for it, its rate by
+    /// the continuity equation (with density diffusion if switched on); then the
+    /// pressures. Returns the mean and max compression.
+    fn density_pressure(&mut self) -> (f32, f32) {
+        if !self.params.continuity {
+            return self.compute_density_pressure();
+        }
+        let errors = crate::continuity::advance_density(
+            self.last_dt,
+            &mut self.fluid,
+            &self.boundary,
+            &self.neighbours,
+            &self.kernel,
+            &self.params,
+            self.density_diffusion.as_ref(),
+        );
+        if self.density_diffusion.is_some()
+            && let Some(entry) = self.times.effects.last_mut()
+        {
+            entry.2 += 1;
+        }
+        errors
+    }
+
+    /// Step 2 (summation): rho_i = sum_j m_j W_ij + sum_b psi_b W_ib (eq. 5 with Akinci 2012, eq. 4),
     /// then p_i from eq. (6). Returns the mean and max compression.
     fn compute_density_pressure(&mut self) -> (f32, f32) {
         let f = &mut self.fluid;
@@ -749,6 +813,7 @@ impl Simulation {
     /// the sample's patch) is put back on it with its normal velocity removed, and the
     /// domain box stops anything that still escapes. Returns how many the box stopped.
     fn integrate(&mut self, dt: f32) -> usize {
+        self.last_dt = dt;
         let (lo, hi) = (self.params.domain_min, self.params.domain_max);
         let dx = self.params.spacing;
         let d_min = 0.5 * dx;
@@ -865,6 +930,7 @@ impl Simulation {
             + 12 * self.grid.cell_count()
             + 48 * self.reaction_scratch.capacity()
             + 4 * self.boundary_dp.capacity()
+            + 4 * self.scalar_scratch.capacity()
     }
 }
 
@@ -952,6 +1018,33 @@ mod tests {
                 .map(|(n, _, runs)| (*n, *runs))
                 .collect::<Vec<_>>(),
             vec![("viscosity", 3)]
+        );
+    }
+
+    #[test]
+    fn density_diffusion_runs_only_with_the_continuity_equation_and_when_switched_on() {
+        let mut scene = crate::bench::dam_break_scene(1000);
+        scene.effects.viscosity = None;
+        let sim = Simulation::new(&scene).unwrap();
+        assert!(sim.density_diffusion.is_none());
+        assert_eq!(
+            sim.fluid.drho.capacity(),
+            0,
+            "summation keeps no rate array"
+        );
+        scene.physics.density = common::scene::DensityMethod::Continuity;
+        let mut sim = Simulation::new(&scene).unwrap();
+        sim.step(f64::INFINITY).unwrap();
+        assert!(sim.density_diffusion.is_none() && sim.times.effects.is_empty());
+        scene.effects.density_diffusion = Some(common::scene::DensityDiffusion::default());
+        let mut sim = Simulation::new(&scene).unwrap();
+        for _ in 0..4 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        // Four steps plus the initial state's pass.
+        assert_eq!(
+            sim.times.effects,
+            vec![("density_diffusion", Duration::ZERO, 5)]
         );
     }
 }

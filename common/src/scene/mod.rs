@@ -110,6 +110,20 @@ pub struct Physics {
     pub clamp_negative_pressure: bool,
     /// The pressure a boundary sample takes in the pressure force.
     pub boundary_pressure: BoundaryPressure,
+    /// How the density is computed: by summation (eq. 5) or by the continuity equation.
+    pub density: DensityMethod,
+}
+
+/// How the density rho_i is obtained each step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityMethod {
+    /// rho_i = sum_j m_j W_ij + sum_b psi_b W_ib (eq. 5 with Akinci 2012), the default.
+    #[default]
+    Summation,
+    /// drho_i/dt = sum_j m_j (v_i - v_j) . grad W_ij + sum_b psi_b (v_i - v_b) . grad W_ib,
+    /// integrated in time from rho0 (Monaghan 1992); needed by density diffusion.
+    Continuity,
 }
 
 /// How boundary samples take part in the pressure force.
@@ -140,6 +154,7 @@ impl Default for Physics {
             dt: None,
             clamp_negative_pressure: true,
             boundary_pressure: BoundaryPressure::Extrapolated,
+            density: DensityMethod::Summation,
         }
     }
 }
@@ -154,6 +169,29 @@ pub struct Effects {
     pub xsph: Option<Xsph>,
     /// Surface tension (Akinci et al. 2013), `[effects.surface_tension]`.
     pub surface_tension: Option<SurfaceTension>,
+    /// Density diffusion, delta-SPH (Molteni & Colagrossi 2009), `[effects.density_diffusion]`;
+    /// needs `physics.density = "continuity"`.
+    pub density_diffusion: Option<DensityDiffusion>,
+}
+
+/// The delta-SPH diffusive term of the continuity equation (Molteni & Colagrossi 2009).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DensityDiffusion {
+    /// The coefficient delta of delta h c0; 0.1 is usual.
+    pub delta: f64,
+    /// Diffuse only the density's departure from hydrostatic (Fourtakas et al. 2019), so
+    /// that a column at rest is left as it is.
+    pub hydrostatic_correction: bool,
+}
+
+impl Default for DensityDiffusion {
+    fn default() -> Self {
+        Self {
+            delta: 0.1,
+            hydrostatic_correction: true,
+        }
+    }
 }
 
 /// Surface tension by cohesion and curvature (Akinci, Akinci & Teschner 2013).

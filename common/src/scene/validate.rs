@@ -361,6 +361,23 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
             "must be in [0, 1] (Monaghan's epsilon; 0.5 is usual)",
         );
     }
+    if let Some(d) = &scene.effects.density_diffusion {
+        if c.finite(key(&["effects", "density_diffusion", "delta"]), &[d.delta])
+            && !(0.0..=1.0).contains(&d.delta)
+        {
+            c.fail(
+                key(&["effects", "density_diffusion", "delta"]),
+                "must be in [0, 1] (Molteni & Colagrossi's delta; 0.1 is usual)",
+            );
+        }
+        if d.delta > 0.0 && scene.physics.density != super::DensityMethod::Continuity {
+            c.fail(
+                key(&["effects", "density_diffusion"]),
+                "density diffusion is a term of the continuity equation: set \
+                 physics.density = \"continuity\" (or remove [effects.density_diffusion])",
+            );
+        }
+    }
     if let Some(st) = &scene.effects.surface_tension {
         c.non_negative(
             key(&["effects", "surface_tension", "gamma"]),

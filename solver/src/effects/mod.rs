@@ -2,6 +2,7 @@
 //! SPlisHSPlasH). A scene switches an effect on; an effect that is off is never
 //! constructed, so it costs no pass and no memory.
 
+pub mod density_diffusion;
 pub mod surface_tension;
 pub mod viscosity;
 pub mod xsph;
@@ -75,6 +76,23 @@ pub trait Effect: Send + Sync {
     fn dt_limit(&self, _spacing: f32) -> Option<f32> {
         None
     }
+}
+
+/// Density diffusion, when the scene switches it on (a term of the continuity
+/// equation, evaluated in that pass rather than as an acceleration).
+pub fn density_diffusion_for(scene: &Scene) -> Option<density_diffusion::DensityDiffusion> {
+    let d = scene.effects.density_diffusion.as_ref()?;
+    if d.delta <= 0.0 || scene.physics.density != common::scene::DensityMethod::Continuity {
+        return None;
+    }
+    Some(density_diffusion::DensityDiffusion::new(
+        d.delta as f32,
+        0.5 * scene.support_radius() as f32,
+        scene.speed_of_sound() as f32,
+        scene.physics.rest_density as f32,
+        glam::DVec3::from(scene.physics.gravity).as_vec3(),
+        d.hydrostatic_correction,
+    ))
 }
 
 /// The effects a scene switches on, in the order they run.

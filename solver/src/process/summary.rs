@@ -60,7 +60,12 @@ impl Summary {
             density_error_max: sim.stats.density_error_max,
             clamped: sim.stats.clamped,
             export,
-            effects: sim.effects.iter().map(|e| e.name().to_string()).collect(),
+            effects: sim
+                .times
+                .effects
+                .iter()
+                .map(|(name, _, _)| name.to_string())
+                .collect(),
             bodies: sim
                 .bodies
                 .as_ref()
