@@ -44,6 +44,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
             min: [0.0; 3],
             max: [5.0 * a, 3.0 * a, a],
             slip: Default::default(),
+            motion: None,
         }],
         body: Vec::new(),
         emitter: Vec::new(),

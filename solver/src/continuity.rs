@@ -71,7 +71,7 @@ fn rate<const DIFFUSION: bool>(
     let n = f.x.len();
     f.drho.resize(n, 0.0);
     let (x, v, rho, m) = (&f.x, &f.v, &f.rho, f.mass);
-    let moving = b.body_count > 0;
+    let moving = b.has_moving();
     f.drho
         .par_chunks_mut(BLOCK)
         .enumerate()

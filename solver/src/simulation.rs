@@ -133,6 +133,8 @@ pub enum StepError {
     BlowUp(BlowUp),
     /// The rigid side of the coupling failed or stopped answering.
     Coupling(String),
+    /// A moving wall's motion could not be evaluated.
+    Motion(String),
 }
 
 impl std::fmt::Display for StepError {
@@ -140,6 +142,7 @@ impl std::fmt::Display for StepError {
         match self {
             StepError::BlowUp(b) => b.fmt(f),
             StepError::Coupling(m) => write!(f, "coupling: {m}"),
+            StepError::Motion(m) => write!(f, "moving wall: {m}"),
         }
     }
 }
@@ -224,11 +227,8 @@ impl Simulation {
         let kernel = Kernel::new(scene.physics.kernel, scene.support_radius() as f32);
         let grid = Grid::new(params.domain_min, params.domain_max, kernel.support_radius);
         let mut boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
-        let bodies = if scene.body.is_empty() {
-            None
-        } else {
-            Some(Bodies::build(scene, &kernel, &mut boundary)?)
-        };
+        // Moving walls and bodies: their samples move every step.
+        let bodies = Bodies::build(scene, &kernel, &mut boundary)?;
         let (mut x, mut v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
         x.shrink_to_fit();
         v.shrink_to_fit();
@@ -317,7 +317,7 @@ impl Simulation {
             stats: RunStats::default(),
         };
         sim.fit_sort_buffers();
-        if sim.bodies.is_some() {
+        if !scene.body.is_empty() {
             // The same rapier world in this process until a process link replaces it.
             let world = rigid::RigidWorld::new(scene)?;
             sim.attach(Box::new(InProcess::new(world)))
@@ -344,7 +344,9 @@ impl Simulation {
             .map_err(StepError::Coupling)?;
         link.receive(self.step, &mut self.states)
             .map_err(StepError::Coupling)?;
-        bodies.place(&self.states, &mut self.boundary);
+        bodies
+            .place(self.t, &self.states, &mut self.boundary)
+            .map_err(StepError::Motion)?;
         self.link = Some(link);
         Ok(())
     }
@@ -461,7 +463,7 @@ impl Simulation {
         for (k, out) in self.body_forces.iter_mut().enumerate() {
             let object = bodies.first_object + k;
             let f = self.boundary_force[object];
-            let com = Vec3::from_array(bodies.states[k].com).as_dvec3();
+            let com = Vec3::from_array(bodies.body_state(k).com).as_dvec3();
             // Moment about the origin minus com x F = torque about the centre of mass.
             let torque = self.boundary_moment[object] - com.cross(f);
             *out = BodyForce {
@@ -479,15 +481,19 @@ impl Simulation {
             .map_err(StepError::Coupling)
     }
 
-    /// Receives the poses at the start of the new step and moves the body samples there.
+    /// Receives the bodies' poses at the start of the new step, and moves the body
+    /// and moving-wall samples there.
     fn receive_body_poses(&mut self) -> Result<(), StepError> {
-        let (Some(bodies), Some(link)) = (self.bodies.as_mut(), self.link.as_mut()) else {
+        let Some(bodies) = self.bodies.as_mut() else {
             return Ok(());
         };
-        link.receive(self.step, &mut self.states)
-            .map_err(StepError::Coupling)?;
-        bodies.place(&self.states, &mut self.boundary);
-        Ok(())
+        if let Some(link) = self.link.as_mut() {
+            link.receive(self.step, &mut self.states)
+                .map_err(StepError::Coupling)?;
+        }
+        bodies
+            .place(self.t, &self.states, &mut self.boundary)
+            .map_err(StepError::Motion)
     }
 
     /// Step 1: counting sort into the grid, reorder the particle arrays along the
@@ -655,7 +661,7 @@ impl Simulation {
         let objects = b.objects.len().max(1);
         self.reaction_scratch
             .resize(f.x.len().div_ceil(BLOCK) * objects, [DVec3::ZERO; 2]);
-        let moving = b.body_count > 0;
+        let moving = b.has_moving();
         // With extrapolated boundary pressure the sample's p_b / rho0^2 joins the particle's.
         let boundary_dp = &self.boundary_dp;
         let extrapolated = !boundary_dp.is_empty();

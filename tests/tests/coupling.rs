@@ -365,20 +365,20 @@ locked = ["z", "rx", "ry"]
         .unwrap_or_else(|e| panic!("{e}"));
     let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
     let m = 500.0 * 0.06 * 0.04 * 0.04;
-    let v0 = sim.bodies.as_ref().unwrap().states[0].linvel[0] as f64;
-    let x0 = sim.bodies.as_ref().unwrap().states[0].position[0];
+    let v0 = sim.bodies.as_ref().unwrap().body_states()[0].linvel[0] as f64;
+    let x0 = sim.bodies.as_ref().unwrap().body_states()[0].position[0];
     let mut impulse = 0.0f64;
     let (mut peak_impulse, mut worst, mut peak_v) = (0.0f64, 0.0f64, 0.0f64);
     // Until 0.35 s: later the box reaches the far wall, whose contact adds momentum.
     while sim.t < 0.35 {
         let report = sim.step(f64::INFINITY).unwrap_or_else(|e| panic!("{e}"));
         impulse += sim.body_forces[0].force[0] as f64 * report.dt as f64;
-        let v = sim.bodies.as_ref().unwrap().states[0].linvel[0] as f64;
+        let v = sim.bodies.as_ref().unwrap().body_states()[0].linvel[0] as f64;
         peak_impulse = peak_impulse.max(impulse.abs());
         peak_v = peak_v.max(v);
         worst = worst.max((m * (v - v0) - impulse).abs());
     }
-    let s = sim.bodies.as_ref().unwrap().states[0];
+    let s = sim.bodies.as_ref().unwrap().body_states()[0];
     // The surge carries the box along +x...
     assert!(
         peak_v > 0.02,

@@ -8,11 +8,13 @@ mod error;
 pub mod files;
 pub mod formula;
 mod load;
+pub mod motion;
 mod render;
 mod validate;
 
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{Override, load_scene, parse_scene};
+pub use motion::Motion;
 pub use render::RenderSettings;
 
 use serde::{Deserialize, Serialize};
@@ -280,6 +282,9 @@ pub enum Boundary {
         max: [f64; 3],
         #[serde(default)]
         slip: Slip,
+        /// Prescribed motion (a moving wall); absent = static.
+        #[serde(default)]
+        motion: Option<Motion>,
     },
     /// A closed solid box (an obstacle); the fluid stays outside.
     Box {
@@ -287,6 +292,9 @@ pub enum Boundary {
         max: [f64; 3],
         #[serde(default)]
         slip: Slip,
+        /// Prescribed motion (a moving wall); absent = static.
+        #[serde(default)]
+        motion: Option<Motion>,
     },
     /// A finite rectangle through `point` with normal `normal` and edge lengths `size`.
     Plane {
@@ -295,6 +303,9 @@ pub enum Boundary {
         size: [f64; 2],
         #[serde(default)]
         slip: Slip,
+        /// Prescribed motion (a moving wall); absent = static.
+        #[serde(default)]
+        motion: Option<Motion>,
     },
     /// Terrain y = f(x, z) over the rectangle [min, max] in (x, z), from a grayscale PNG
     /// (black = `height[0]`, white = `height[1]`) or from a formula in x and z.
@@ -309,6 +320,9 @@ pub enum Boundary {
         formula: Option<String>,
         #[serde(default)]
         slip: Slip,
+        /// Prescribed motion (a moving wall); absent = static.
+        #[serde(default)]
+        motion: Option<Motion>,
     },
     /// A closed triangle mesh from an OBJ file, scaled then translated.
     Mesh {
@@ -319,6 +333,9 @@ pub enum Boundary {
         translate: [f64; 3],
         #[serde(default)]
         slip: Slip,
+        /// Prescribed motion (a moving wall); absent = static.
+        #[serde(default)]
+        motion: Option<Motion>,
     },
 }
 
@@ -397,6 +414,17 @@ impl Boundary {
             | Boundary::Plane { slip, .. }
             | Boundary::Heightfield { slip, .. }
             | Boundary::Mesh { slip, .. } => *slip,
+        }
+    }
+
+    /// Its prescribed motion, if it moves.
+    pub fn motion(&self) -> Option<&Motion> {
+        match self {
+            Boundary::Tank { motion, .. }
+            | Boundary::Box { motion, .. }
+            | Boundary::Plane { motion, .. }
+            | Boundary::Heightfield { motion, .. }
+            | Boundary::Mesh { motion, .. } => motion.as_ref(),
         }
     }
 }

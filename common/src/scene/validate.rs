@@ -224,6 +224,16 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
     }
 
     for (i, b) in scene.boundary.iter().enumerate() {
+        if let Some(m) = b.motion() {
+            // The formulas must parse and give finite values over the whole run.
+            let checked = super::motion::Trajectory::new(m).and_then(|tr| {
+                let end = scene.output.duration.max(0.0);
+                (0..=32).try_for_each(|k| tr.pose(end * k as f64 / 32.0).map(|_| ()))
+            });
+            if let Err(e) = checked {
+                c.fail(item("boundary", i, "motion"), e);
+            }
+        }
         match b {
             Boundary::Tank { min, max, .. } | Boundary::Box { min, max, .. } => {
                 if c.ordered_box(item("boundary", i, "max"), min, max) {

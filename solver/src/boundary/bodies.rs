@@ -1,13 +1,18 @@
-//! Dynamic rigid bodies on the fluid side: each body is sampled once into
+//! The moving boundary samples: walls with a prescribed motion (scene
+//! `motion`), then the dynamic rigid bodies. Each body is sampled once into
 //! boundary particles in its own frame (by the samplers of static boundaries,
 //! half a spacing inside its surface, so the fluid rests on the surface itself),
-//! with Akinci 2012 volumes. Every step the samples are moved to the pose the
-//! rigid process sent and take the velocity v + w x r, then sorted into their own
-//! grid; density, pressure and viscosity see them as static samples.
+//! with Akinci 2012 volumes; a moving wall keeps the samples and volumes of its
+//! static sampling, in the frame where the scene places it. Every step the
+//! samples are moved to their pose (for bodies the one the rigid process sent,
+//! for walls their trajectory at the new time) and take the velocity v + w x r,
+//! then sorted into their own grid; density, pressure and viscosity see them as
+//! static samples.
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
 use common::messages::BodyState;
+use common::scene::motion::Trajectory;
 use common::scene::{Body, BodyShape, Scene};
 
 use super::mesh::TriangleMesh;
@@ -16,20 +21,26 @@ use super::{BoundaryObject, BoundarySet, Solid, akinci_psi};
 use crate::grid::{Grid, permute};
 use crate::kernel::Kernel;
 
-/// The bodies' samples in their own frames, and the work arrays that place them.
+/// The moving samples in their own frames, and the work arrays that place them.
+/// Groups are the moving walls (in scene order), then the bodies.
 pub struct Bodies {
+    /// The bodies' names (walls are not counted here).
     pub names: Vec<String>,
-    /// Samples in body frames (sorted by body), their normals, volumes and bodies.
+    /// Trajectories of the moving walls, one group each.
+    walls: Vec<Trajectory>,
+    /// Samples in their groups' frames (sorted by group), their normals, volumes and groups.
     local_x: Vec<Vec3>,
     local_n: Vec<Vec3>,
     local_psi: Vec<f32>,
-    local_body: Vec<u16>,
-    /// First sample of each body in the local arrays, plus the total.
-    pub first_sample: Vec<usize>,
+    local_group: Vec<u16>,
+    /// First sample of each group in the local arrays, plus the total.
+    first_sample: Vec<usize>,
+    /// Index in `BoundarySet::objects` of each group.
+    group_object: Vec<u16>,
     /// Index in `BoundarySet::objects` of body 0.
     pub first_object: usize,
-    /// The states the samples were last placed at.
-    pub states: Vec<BodyState>,
+    /// The states the samples were last placed at: walls, then bodies.
+    states: Vec<BodyState>,
     cell: Vec<u32>,
     perm: Vec<u32>,
     work_x: Vec<Vec3>,
@@ -197,18 +208,39 @@ pub fn initial_states(scene: &Scene) -> Vec<BodyState> {
 }
 
 impl Bodies {
-    /// Samples the scene's bodies and appends them to `boundary` (after its static
-    /// samples) at their initial poses.
+    /// Takes the samples of the scene's moving walls out of the static ones,
+    /// samples the scene's bodies, and appends both to `boundary` (after its
+    /// static samples) at their poses at t = 0. `None` when nothing moves.
     pub fn build(
         scene: &Scene,
         kernel: &Kernel,
         boundary: &mut BoundarySet,
-    ) -> Result<Self, String> {
+    ) -> Result<Option<Self>, String> {
+        let moving: Vec<usize> = (0..scene.boundary.len())
+            .filter(|&i| scene.boundary[i].motion().is_some())
+            .collect();
+        if moving.is_empty() && scene.body.is_empty() {
+            return Ok(None);
+        }
         let mut local_x = Vec::new();
         let mut local_n = Vec::new();
         let mut local_psi = Vec::new();
-        let mut local_body = Vec::new();
+        let mut local_group = Vec::new();
         let mut first_sample = vec![0];
+        let mut group_object = Vec::new();
+        let mut walls = Vec::new();
+        for (g, &i) in moving.iter().enumerate() {
+            let motion = scene.boundary[i].motion().expect("moving");
+            walls.push(Trajectory::new(motion).map_err(|e| format!("boundary[{i}].motion: {e}"))?);
+            let (x, n, psi) = boundary.take_object(i as u16);
+            local_group.extend(std::iter::repeat_n(g as u16, x.len()));
+            local_x.extend(x);
+            local_n.extend(n);
+            local_psi.extend(psi);
+            first_sample.push(local_x.len());
+            group_object.push(i as u16);
+        }
+        let groups_before = walls.len();
         let mut names = Vec::new();
         let first_object = boundary.objects.len();
         let rho0 = scene.physics.rest_density as f32;
@@ -230,14 +262,16 @@ impl Bodies {
             permute(&mut x, &mut scratch, &perm);
             permute(&mut n, &mut scratch, &perm);
             let psi = akinci_psi(&x, &grid, kernel, share * rho0);
-            local_body.extend(std::iter::repeat_n(i as u16, x.len()));
+            let group = groups_before + i;
+            local_group.extend(std::iter::repeat_n(group as u16, x.len()));
             local_x.extend(x);
             local_n.extend(n);
             local_psi.extend(psi);
             first_sample.push(local_x.len());
+            group_object.push((first_object + i) as u16);
             boundary.objects.push(BoundaryObject {
                 name: label.clone(),
-                samples: first_sample[i + 1] - first_sample[i],
+                samples: first_sample[group + 1] - first_sample[group],
                 two_sided: false,
             });
             boundary
@@ -256,23 +290,26 @@ impl Bodies {
         boundary.body_count = scene.body.len();
         let mut bodies = Self {
             names,
+            walls,
             local_x,
             local_n,
             local_psi,
-            local_body,
+            local_group,
             first_sample,
+            group_object,
             first_object,
-            states: Vec::with_capacity(scene.body.len()),
+            states: Vec::with_capacity(groups_before + scene.body.len()),
             cell: vec![0; total],
             perm: vec![0; total],
             work_x: vec![Vec3::ZERO; total],
             work_n: vec![Vec3::ZERO; total],
             work_v: vec![Vec3::ZERO; total],
         };
-        bodies.place(&initial_states(scene), boundary);
-        Ok(bodies)
+        bodies.place(0.0, &initial_states(scene), boundary)?;
+        Ok(Some(bodies))
     }
 
+    /// Number of dynamic bodies.
     pub fn len(&self) -> usize {
         self.names.len()
     }
@@ -281,12 +318,46 @@ impl Bodies {
         self.names.is_empty()
     }
 
-    /// Moves the samples to `states` (x = R x_local + p, n = R n_local,
-    /// v = v_com + w x (x - com)) and sorts them into the body grid. Allocates nothing.
-    pub fn place(&mut self, states: &[BodyState], boundary: &mut BoundarySet) {
+    /// Number of moving walls.
+    pub fn wall_count(&self) -> usize {
+        self.walls.len()
+    }
+
+    /// The states the bodies were last placed at, in scene order.
+    pub fn body_states(&self) -> &[BodyState] {
+        &self.states[self.walls.len()..]
+    }
+
+    /// The state body `k` was last placed at.
+    pub fn body_state(&self, k: usize) -> &BodyState {
+        &self.states[self.walls.len() + k]
+    }
+
+    /// Moves the walls to their poses at time `t` and the bodies to `body_states`
+    /// (x = R x_local + p, n = R n_local, v = v_com + w x (x - com)) and sorts the
+    /// samples into the moving grid. Allocates nothing.
+    pub fn place(
+        &mut self,
+        t: f64,
+        body_states: &[BodyState],
+        boundary: &mut BoundarySet,
+    ) -> Result<(), String> {
+        self.states.clear();
+        for (w, tr) in self.walls.iter().enumerate() {
+            let pose = tr.pose(t).map_err(|e| {
+                format!("boundary[{}].motion at t = {t}: {e}", self.group_object[w])
+            })?;
+            self.states.push(BodyState {
+                position: pose.translation.as_vec3().to_array(),
+                rotation: pose.rotation.as_quat().to_array(),
+                com: pose.center.as_vec3().to_array(),
+                linvel: pose.linvel.as_vec3().to_array(),
+                angvel: pose.angvel.as_vec3().to_array(),
+            });
+        }
+        self.states.extend_from_slice(body_states);
         let s0 = boundary.n_static;
-        let first_object = self.first_object as u16;
-        for (k, s) in states.iter().enumerate() {
+        for (k, s) in self.states.iter().enumerate() {
             let q = Quat::from_array(s.rotation);
             let p = Vec3::from_array(s.position);
             let com = Vec3::from_array(s.com);
@@ -306,9 +377,8 @@ impl Bodies {
             boundary.n[s0 + k] = self.work_n[p];
             boundary.v[k] = self.work_v[p];
             boundary.psi[s0 + k] = self.local_psi[p];
-            boundary.object[s0 + k] = first_object + self.local_body[p];
+            boundary.object[s0 + k] = self.group_object[self.local_group[p] as usize];
         }
-        self.states.clear();
-        self.states.extend_from_slice(states);
+        Ok(())
     }
 }

@@ -315,6 +315,45 @@ impl BoundarySet {
         (best < support_radius).then_some(best)
     }
 
+    /// Whether any sample moves (a moving wall or a body): only then do the passes
+    /// read sample velocities.
+    #[inline(always)]
+    pub fn has_moving(&self) -> bool {
+        self.x.len() > self.n_static
+    }
+
+    /// Removes the samples of static object `object` (a wall that will move) and
+    /// returns their positions, normals and volumes; the static grid is rebuilt
+    /// over the rest. Only before any moving samples are appended.
+    pub fn take_object(&mut self, object: u16) -> (Vec<Vec3>, Vec<Vec3>, Vec<f32>) {
+        debug_assert_eq!(self.n_static, self.x.len());
+        let (mut x, mut n, mut psi) = (Vec::new(), Vec::new(), Vec::new());
+        let mut keep = 0;
+        for k in 0..self.x.len() {
+            if self.object[k] == object {
+                x.push(self.x[k]);
+                n.push(self.n[k]);
+                psi.push(self.psi[k]);
+            } else {
+                self.x[keep] = self.x[k];
+                self.n[keep] = self.n[k];
+                self.psi[keep] = self.psi[k];
+                self.object[keep] = self.object[k];
+                keep += 1;
+            }
+        }
+        self.x.truncate(keep);
+        self.n.truncate(keep);
+        self.psi.truncate(keep);
+        self.object.truncate(keep);
+        self.n_static = keep;
+        // The rest keeps its cell order (the sort is stable): only the cell ranges change.
+        let (mut cell, mut perm) = (vec![0; keep], vec![0; keep]);
+        self.grid.sort(&self.x, &mut cell, &mut perm);
+        debug_assert!(perm.iter().enumerate().all(|(k, &p)| p as usize == k));
+        (x, n, psi)
+    }
+
     /// Whether sample `k` belongs to a moving body.
     #[inline(always)]
     pub fn is_moving(&self, k: usize) -> bool {

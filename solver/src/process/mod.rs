@@ -47,7 +47,9 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     let mut exporter = config.export.as_deref().map(Exporter::new).transpose()?;
     let setup = Instant::now();
     let mut sim = Simulation::new(scene)?;
-    if let (Some(prefix), Some(bodies)) = (&config.rigid, &sim.bodies) {
+    if let (Some(prefix), Some(bodies)) = (&config.rigid, &sim.bodies)
+        && !bodies.is_empty()
+    {
         let timeout = std::time::Duration::from_secs_f64(scene.coupling.timeout);
         let link = IpcLink::connect(prefix, bodies.len(), timeout)?;
         sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
@@ -73,7 +75,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
             if let Some(e) = exporter.as_mut() {
                 e.write_frame(frame, sim.t, sim.step, particles)?;
                 if let Some(b) = &sim.bodies {
-                    e.write_bodies(frame, sim.t, &b.states)?;
+                    e.write_bodies(frame, sim.t, b.body_states())?;
                 }
             }
             if let Some(p) = config.publisher.as_ref() {
