@@ -63,6 +63,7 @@ fn main() -> Result<(), String> {
         &FrameInput {
             particles: &particles,
             bodies: &bodies,
+            t: 0.0,
         },
     );
     let off = Offscreen::new(&gpu, size);

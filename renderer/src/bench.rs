@@ -38,6 +38,7 @@ pub fn frame_times(
             &FrameInput {
                 particles,
                 bodies: &[],
+                t: 0.0,
             },
         );
         r

@@ -70,6 +70,7 @@ pub fn run_headless(
             &FrameInput {
                 particles: &feed.particles,
                 bodies: &feed.bodies,
+                t: feed.frame.map(|h| h.t).unwrap_or(0.0),
             },
         );
         let frame = feed.frame.map(|h| h.frame).unwrap_or(written);

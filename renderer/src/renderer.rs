@@ -49,6 +49,8 @@ impl Pass {
 pub struct FrameInput<'a> {
     pub particles: &'a [FluidParticle],
     pub bodies: &'a [BodyState],
+    /// Simulated time of the frame, s (moving walls are drawn at their pose then).
+    pub t: f64,
 }
 
 fn texture(
@@ -196,7 +198,7 @@ impl Renderer {
             contents: bytemuck::cast_slice(&solids.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        let static_indices = solids.static_index_count(&desc);
+        let static_indices = solids.fixed_index_count();
         let particles = particle_buffer(device, 1024);
         let camera = CameraState::from_description(&desc);
         let light = LightFrame::new(&desc);
@@ -282,8 +284,8 @@ impl Renderer {
             gpu.queue.write_buffer(&self.particles, 0, bytes);
         }
         self.particle_count = frame.particles.len() as u32;
-        if self.solids.has_bodies() && !frame.bodies.is_empty() {
-            let (offset, vertices) = self.solids.place_bodies(frame.bodies);
+        if self.solids.has_moving() {
+            let (offset, vertices) = self.solids.place_moving(frame.t, frame.bodies);
             gpu.queue
                 .write_buffer(&self.vertex_buffer, offset, vertices);
         }

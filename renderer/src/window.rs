@@ -146,6 +146,7 @@ impl App<'_> {
                 &FrameInput {
                     particles: &self.feed.particles,
                     bodies: &self.feed.bodies,
+                    t: self.feed.frame.map(|h| h.t).unwrap_or(0.0),
                 },
             );
             self.dirty = true;

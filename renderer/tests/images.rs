@@ -66,6 +66,7 @@ fn description(eye: [f32; 3], target: [f32; 3], w: f32) -> SceneDescription {
         shadows: false,
         shadow_softness: 2.5,
         statics: vec![ground],
+        moving: Vec::new(),
         bodies: Vec::new(),
     }
 }
@@ -111,6 +112,7 @@ impl Shot {
             &FrameInput {
                 particles,
                 bodies: &[],
+                t: 0.0,
             },
         );
         let img = self.target.capture(&self.gpu, &self.renderer).unwrap();

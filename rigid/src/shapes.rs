@@ -73,10 +73,12 @@ pub fn body_mesh(body: &Body, base_dir: &Path) -> Result<TriMesh, String> {
     Ok((v.into_iter().map(|p| [p.x, p.y, p.z]).collect(), t))
 }
 
-/// Fixed colliders for the scene's static boundaries, so bodies rest on them.
-/// Walls get a thickness of `thickness` on their solid side.
-pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, String> {
+/// Colliders for the scene's boundaries, so bodies rest on them, each with the
+/// index of the boundary it stands for (a moving wall's are carried by a
+/// kinematic body). Walls get a thickness of `thickness` on their solid side.
+pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<(usize, Collider)>, String> {
     let mut out = Vec::new();
+    let mut owner = Vec::new();
     let t = thickness;
     let slab = |min: Vector, max: Vector| {
         let c = 0.5 * (min + max);
@@ -185,6 +187,7 @@ pub fn static_colliders(scene: &Scene, thickness: f32) -> Result<Vec<Collider>, 
                 );
             }
         }
+        owner.resize(out.len(), i);
     }
-    Ok(out)
+    Ok(owner.into_iter().zip(out).collect())
 }

@@ -6,6 +6,7 @@ use rapier3d::math::{Rotation, Vector};
 use rapier3d::prelude::*;
 
 use common::messages::{BodyForce, BodyState};
+use common::scene::motion::Trajectory;
 use common::scene::{Joint, Scene};
 
 use crate::shapes;
@@ -23,6 +24,8 @@ pub struct RigidWorld {
     /// Each body's acceleration over the last step, m/s^2.
     last_accel: Vec<Vector>,
     substeps: u32,
+    /// The moving walls: kinematic bodies that follow their scene trajectories.
+    walls: Vec<(RigidBodyHandle, Trajectory)>,
     /// Steps taken; the poses are those at the start of fluid step `step`.
     pub step: u64,
     /// Simulated time, s.
@@ -60,11 +63,29 @@ impl RigidWorld {
     pub fn new(scene: &Scene) -> Result<Self, String> {
         let mut world = PhysicsWorld::new();
         world.gravity = vec3(scene.physics.gravity);
-        for mut c in shapes::static_colliders(scene, (WALL_SPACINGS * scene.spacing) as f32)? {
+        let mut walls: Vec<(usize, RigidBodyHandle, Trajectory)> = Vec::new();
+        for (i, mut c) in shapes::static_colliders(scene, (WALL_SPACINGS * scene.spacing) as f32)? {
             c.set_friction(1.0);
             c.set_restitution(0.0);
-            world.insert_collider(c, None);
+            let parent = match scene.boundary[i].motion() {
+                None => None,
+                // A moving wall: its colliders ride a kinematic body placed at the
+                // identity at t = 0, so they keep the positions the scene gives.
+                Some(m) => Some(match walls.iter().find(|w| w.0 == i) {
+                    Some(w) => w.1,
+                    None => {
+                        let tr =
+                            Trajectory::new(m).map_err(|e| format!("boundary[{i}].motion: {e}"))?;
+                        let h = world.insert_body(RigidBodyBuilder::kinematic_position_based());
+                        walls.push((i, h, tr));
+                        h
+                    }
+                }),
+            };
+            world.insert_collider(c, parent);
         }
+        let walls: Vec<(RigidBodyHandle, Trajectory)> =
+            walls.into_iter().map(|(_, h, tr)| (h, tr)).collect();
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let rho0 = scene.physics.rest_density as f32;
         let mut handles = Vec::new();
@@ -112,6 +133,7 @@ impl RigidWorld {
             added_mass,
             last_accel: vec![Vector::ZERO; n],
             substeps: scene.coupling.substeps.max(1),
+            walls,
             step: 0,
             t: 0.0,
         })
@@ -183,7 +205,21 @@ impl RigidWorld {
             body.add_torque(Vector::from_array(f.torque), true);
         }
         self.world.integration_parameters.dt = (dt / self.substeps as f64) as f32;
-        for _ in 0..self.substeps {
+        for k in 0..self.substeps {
+            // Moving walls reach their poses at the end of each sub-step (the
+            // fluid process places its samples by the same trajectories).
+            let t_end = self.t + dt * (k + 1) as f64 / self.substeps as f64;
+            for (h, tr) in &self.walls {
+                // Validated over the run when the scene was loaded; a pose that
+                // cannot be evaluated keeps the last one (the fluid side reports it).
+                if let Ok(p) = tr.pose(t_end) {
+                    let pose = Pose::from_parts(
+                        Vector::from_array(p.translation.as_vec3().to_array()),
+                        Rotation::from_array(p.rotation.as_quat().to_array()),
+                    );
+                    self.world.bodies[*h].set_next_kinematic_position(pose);
+                }
+            }
             self.world.step();
         }
         for (k, h) in self.handles.iter().enumerate() {
@@ -377,5 +413,27 @@ position = [0.0, 0.0, 0.0]
             s.position[1]
         );
         assert!(s.linvel[1].abs() < 1e-2, "{s:?}");
+    }
+
+    #[test]
+    fn a_moving_wall_carries_the_body_resting_on_it() {
+        // A floor (a box boundary, top at y = -0.5) that rises at 0.2 m/s from t = 0.5 s,
+        // once the sphere has settled on it: the sphere rides it up by 0.2 (t - 0.5).
+        let mut w = RigidWorld::new(&scene(
+            "[[boundary]]\nshape = \"box\"\nmin = [-0.9, -0.7, -0.9]\nmax = [0.9, -0.5, 0.9]\n\
+             motion = { translate = [\"0\", \"if(t > 0.5, 0.2 * (t - 0.5), 0)\", \"0\"] }",
+        ))
+        .unwrap();
+        for _ in 0..1500 {
+            w.step(&[BodyForce::default()], 1e-3);
+        }
+        let s = state(&w);
+        let floor = -0.5 + 0.2 * (1.5 - 0.5);
+        assert!(
+            (s.position[1] - (floor + 0.1)).abs() < 5e-3,
+            "the sphere is at y = {}, the moving floor's top at {floor}",
+            s.position[1]
+        );
+        assert!((s.linvel[1] - 0.2).abs() < 2e-2, "{s:?}");
     }
 }

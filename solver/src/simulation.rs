@@ -823,6 +823,12 @@ impl Simulation {
         let (lo, hi) = (self.params.domain_min, self.params.domain_max);
         let dx = self.params.spacing;
         let d_min = 0.5 * dx;
+        // A sample's patch: lateral distances under 0.75 dx cover a flat wall's
+        // square lattice of samples (the farthest point is 0.71 dx from the nearest),
+        // but leave out the particle one spacing beside an edge sample, whose normal
+        // may face along the neighbouring face (a patch of dx pushed such a particle
+        // half a spacing sideways in one step: 60 % compression by a box obstacle).
+        let patch2 = (0.75 * dx) * (0.75 * dx);
         let b = &self.boundary;
         let nb = &self.neighbours;
         let f = &mut self.fluid;
@@ -851,7 +857,7 @@ impl Simulation {
                         }
                         let x_ib = *x - b.x[kb];
                         let d = x_ib.dot(n);
-                        if d < d_min && d > -dx && x_ib.length_squared() - d * d < dx * dx {
+                        if d < d_min && d > -dx && x_ib.length_squared() - d * d < patch2 {
                             *x += n * (d_min - d);
                             // Remove the approach velocity relative to the (moving) surface.
                             let vn = (*v - b.velocity(kb)).dot(n);

@@ -70,8 +70,8 @@ fn slope(points: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
-/// Solves the 3x3 normal equations of p = A + B y + C r^2 (Cramer's rule).
-fn fit_pressure(normal: &[[f64; 3]; 3], rhs: &[f64; 3]) -> [f64; 3] {
+/// Solves 3x3 normal equations (Cramer's rule).
+fn solve3(normal: &[[f64; 3]; 3], rhs: &[f64; 3]) -> [f64; 3] {
     let det = |m: &[[f64; 3]; 3]| {
         m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
             - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
@@ -154,7 +154,7 @@ fn a_rotating_tank_reaches_the_solid_body_paraboloid() {
     });
     assert_eq!(sim.fluid.len(), n0, "particle count");
     let rate = rates.iter().sum::<f64>() / rates.len() as f64;
-    let [_, b, c] = fit_pressure(&normal, &rhs);
+    let [_, b, c] = solve3(&normal, &rhs);
     let rho0 = sim.params.rho0 as f64;
     println!(
         "pressure fit: dp/dy = {b:.0} Pa/m (-rho0 g = {:.0}), dp/d(r^2) = {c:.0} Pa/m^2 (rho0 w^2 / 2 = {:.0})",
@@ -178,5 +178,74 @@ fn a_rotating_tank_reaches_the_solid_body_paraboloid() {
     assert!(
         (isobar - expected).abs() < 0.05 * expected,
         "the free surface rises {isobar:.4} m to the walls; solid-body rotation gives {expected:.4} m"
+    );
+}
+
+/// The piston of scenes/wave_maker.toml: x_p(t) = X0 + A sin(2 pi F t).
+const PISTON_X0: f64 = 0.04;
+const PISTON_A: f64 = 0.015;
+const PISTON_F: f64 = 1.2;
+
+#[test]
+fn a_piston_wave_maker_makes_the_waves_of_linear_theory() {
+    let scene = scene("wave_maker", &["spacing=0.02", "output.duration=2.2"]);
+    let dx = scene.spacing;
+    let (h, g) = (0.15, 9.81);
+    let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
+    let mut gauge = Vec::new();
+    let mut behind = 0usize;
+    run_frames(&mut sim, 50.0, scene.output.duration, |sim| {
+        let piston = PISTON_X0 + PISTON_A * (2.0 * std::f64::consts::PI * PISTON_F * sim.t).sin();
+        // No particle gets behind the moving plate.
+        behind += sim.fluid.x.iter().filter(|x| (x.x as f64) < piston).count();
+        // A wave gauge at x = 0.5 m: the water's height there from the volume of a
+        // slab 8 cm long, once the waves have arrived and before the far wall's
+        // reflection returns (group velocity 0.78 m/s).
+        if sim.t >= 1.0 {
+            let n = sim
+                .fluid
+                .x
+                .iter()
+                .filter(|x| (x.x as f64 - 0.5).abs() < 0.04)
+                .count();
+            gauge.push((sim.t, n as f64 * dx.powi(3) / (0.08 * 0.1)));
+        }
+    });
+    assert_eq!(behind, 0, "particles got behind the piston");
+    // Linear wave-maker theory for a piston (Dean & Dalrymple 1991, eq. 6.23):
+    // H / S = 2 (cosh 2kh - 1) / (sinh 2kh + 2kh), with the stroke S = 2 A and k
+    // from the dispersion relation w^2 = g k tanh(kh).
+    let w = 2.0 * std::f64::consts::PI * PISTON_F;
+    let mut k = w * w / g;
+    for _ in 0..50 {
+        k = w * w / (g * (k * h).tanh());
+    }
+    let kh2 = 2.0 * k * h;
+    let expected = 2.0 * PISTON_A * 2.0 * (kh2.cosh() - 1.0) / (kh2.sinh() + kh2);
+    // The gauge's first harmonic at the piston's frequency, by least squares
+    // (level = c + a sin wt + b cos wt): its height 2 sqrt(a^2 + b^2) leaves out
+    // the higher harmonics of the steep waves and the particles' noise.
+    let mut normal = [[0.0f64; 3]; 3];
+    let mut rhs = [0.0f64; 3];
+    for (t, level) in &gauge {
+        let row = [1.0, (w * t).sin(), (w * t).cos()];
+        for a in 0..3 {
+            rhs[a] += row[a] * level;
+            for b in 0..3 {
+                normal[a][b] += row[a] * row[b];
+            }
+        }
+    }
+    let [_, a, b] = solve3(&normal, &rhs);
+    let measured = 2.0 * (a * a + b * b).sqrt();
+    println!(
+        "wave height at x = 0.5 m: {measured:.4} m, linear wave-maker theory {expected:.4} m ({:+.0} %)",
+        100.0 * (measured - expected) / expected
+    );
+    // 15 %: linear theory leaves out the waves' steepness (H / h = 0.2) and the
+    // start-up transient, and the flume is 7.5 particles deep at this spacing.
+    assert!(
+        (measured - expected).abs() < 0.15 * expected,
+        "wave height {measured:.4} m vs {expected:.4} m from linear theory"
     );
 }

@@ -67,8 +67,16 @@ pub fn describe(scene: &Scene) -> Result<SceneDescription, String> {
     );
     statics.push(ground);
 
+    let mut moving = Vec::new();
     for (i, b) in scene.boundary.iter().enumerate() {
-        statics.push(boundary_mesh(scene, i, b, checker)?);
+        let mesh = boundary_mesh(scene, i, b, checker)?;
+        match b.motion() {
+            Some(motion) => moving.push(super::MovingMesh {
+                mesh,
+                motion: motion.clone(),
+            }),
+            None => statics.push(mesh),
+        }
     }
     let bodies = scene
         .body
@@ -110,6 +118,7 @@ pub fn describe(scene: &Scene) -> Result<SceneDescription, String> {
         shadows: r.shadows,
         shadow_softness: r.shadow_softness as f32,
         statics,
+        moving,
         bodies,
     })
 }

@@ -16,7 +16,7 @@ pub use meshes::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
 use serde::{Deserialize, Serialize};
 
 /// Version of the description's fields; bumped on any change.
-pub const DESCRIPTION_VERSION: u32 = 1;
+pub const DESCRIPTION_VERSION: u32 = 2;
 
 /// Drawn particle radius over the particle spacing: just over half the face
 /// diagonal of a lattice cell, so that a lattice of spheres is closed.
@@ -46,6 +46,10 @@ pub struct SceneDescription {
     pub shadow_softness: f32,
     /// Static solids (tank, floor, obstacles, terrain) in world coordinates.
     pub statics: Vec<Mesh>,
+    /// Walls with a prescribed motion (version 2): each mesh where the scene places
+    /// it, moved at time t by its motion's pose (`common::scene::motion::Trajectory`).
+    #[serde(default)]
+    pub moving: Vec<MovingMesh>,
     /// Dynamic bodies in their own frame, in the order of the pose messages.
     pub bodies: Vec<Mesh>,
 }
@@ -96,6 +100,14 @@ pub struct Water {
 pub struct Sky {
     pub zenith: [f32; 3],
     pub horizon: [f32; 3],
+}
+
+/// A moving wall: its mesh at t = 0 and its motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingMesh {
+    pub mesh: Mesh,
+    pub motion: crate::scene::Motion,
 }
 
 /// A triangle mesh, counter-clockwise seen from outside (renderers cull back faces).
