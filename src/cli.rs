@@ -22,6 +22,10 @@ pub enum Command {
     Check(CheckArgs),
     /// Benchmark the solver on the dam break at several sizes.
     Bench(BenchArgs),
+    /// Continue a run from the checkpoint in its export folder (written with
+    /// `--export DIR --checkpoint-every K`): the frames it writes are those the
+    /// uninterrupted run would have written.
+    Resume(ResumeArgs),
     /// Draw a running simulation: in a window, or headless into PNG frames.
     /// Attaches to the run whose prefix is in WCSPH_SERVICE_PREFIX (or --prefix).
     Render(RenderArgs),
@@ -41,6 +45,8 @@ impl Default for Command {
             quiet: false,
             rigid_in_process: false,
             run_id: None,
+            checkpoint_every: None,
+            resume: false,
         })
     }
 }
@@ -173,6 +179,30 @@ pub struct RunArgs {
     /// wcsph/<ID>` can attach later; default: unique to this run.
     #[arg(long, value_name = "ID")]
     pub run_id: Option<String>,
+    /// Write a checkpoint into the export folder every K steps (atomically);
+    /// `wcsph resume DIR` continues from the last one.
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every: Option<u64>,
+    /// Set by `wcsph resume`: continue from the export folder's checkpoint.
+    #[arg(skip)]
+    pub resume: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ResumeArgs {
+    /// The export folder of the run to continue (it holds checkpoint.toml and checkpoint.bin).
+    pub dir: PathBuf,
+    /// Which renderer to start, as for `wcsph run`.
+    #[arg(long, default_value = "none", value_name = "RENDERER")]
+    pub renderer: RendererChoice,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Worker threads for the solver (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -250,4 +280,10 @@ pub struct SolverArgs {
     /// Step the scene's bodies in this process instead of coupling to the rigid process.
     #[arg(long)]
     pub rigid_in_process: bool,
+    /// Write a checkpoint into the export folder every K steps.
+    #[arg(long, value_name = "K")]
+    pub checkpoint_every: Option<u64>,
+    /// Continue from the export folder's checkpoint.
+    #[arg(long)]
+    pub resume: bool,
 }

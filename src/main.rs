@@ -22,6 +22,7 @@ fn main() -> ExitCode {
     let cli = cli::Cli::parse();
     match cli.command.unwrap_or_default() {
         cli::Command::Run(args) => supervise::run(args),
+        cli::Command::Resume(args) => supervise::resume(args),
         cli::Command::Check(args) => roles::check(args),
         cli::Command::Bench(args) => roles::bench(args),
         cli::Command::Render(args) => roles::render(args),

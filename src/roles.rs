@@ -44,6 +44,23 @@ fn set_threads(args: &SceneArgs) {
 }
 
 /// `wcsph proc solver`: the fluid process.
+/// How to find the scene again when resuming: its absolute path, the overrides
+/// and a hash of its text.
+fn checkpoint_info(
+    scene: &std::path::Path,
+    set: &[String],
+    every: u64,
+) -> Result<solver::checkpoint::CheckpointInfo, String> {
+    let path = std::fs::canonicalize(scene).map_err(|e| format!("{}: {e}", scene.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(solver::checkpoint::CheckpointInfo {
+        scene: path,
+        set: set.to_vec(),
+        scene_hash: solver::checkpoint::text_hash(&text),
+        every,
+    })
+}
+
 pub fn solver(args: SolverArgs) -> ExitCode {
     let scene = match load(&args.scene, &args.common) {
         Ok(s) => s,
@@ -103,6 +120,17 @@ pub fn solver(args: SolverArgs) -> ExitCode {
             ProgressMode::Auto
         },
         rigid,
+        checkpoint: match args.checkpoint_every {
+            Some(every) => match checkpoint_info(&args.scene, &args.common.set, every) {
+                Ok(i) => Some(i),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(EXIT_BAD_INPUT);
+                }
+            },
+            None => None,
+        },
+        resume: args.resume,
     };
     match run_scene(&scene, config) {
         Ok((summary, ending)) => {

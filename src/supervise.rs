@@ -4,6 +4,7 @@
 
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader};
+use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::sync::mpsc;
@@ -54,7 +55,17 @@ fn spawn(
     prefix: &ServicePrefix,
     events: &mpsc::Sender<Event>,
 ) -> std::io::Result<Supervised> {
-    let mut child: Child = command?
+    let mut command = command?;
+    // SAFETY: prctl(2) in the child between fork and exec, async-signal-safe. A
+    // launcher killed outright (SIGKILL) then still stops its processes: each gets
+    // SIGINT, as from Ctrl-C, and stops cleanly after its current step.
+    unsafe {
+        command.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGINT);
+            Ok(())
+        });
+    }
+    let mut child: Child = command
         .env(PREFIX_ENV, prefix.as_str())
         .stdin(Stdio::null())
         .stdout(Stdio::inherit())
@@ -102,6 +113,50 @@ fn signal(pid: u32, sig: i32) {
     unsafe {
         libc::kill(pid as libc::pid_t, sig);
     }
+}
+
+/// `wcsph resume DIR`: the run that wrote DIR's checkpoint, continued.
+pub fn resume(args: crate::cli::ResumeArgs) -> ExitCode {
+    let info = match solver::checkpoint::CheckpointInfo::read(&args.dir) {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+    };
+    match std::fs::read_to_string(&info.scene) {
+        Ok(text) if solver::checkpoint::text_hash(&text) == info.scene_hash => {}
+        Ok(_) => {
+            eprintln!(
+                "error: {} changed since the checkpoint in {} was written; a resumed run must use the same scene (run it again from the start)",
+                info.scene.display(),
+                args.dir.display()
+            );
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+        Err(e) => {
+            eprintln!(
+                "error: the checkpoint's scene {}: {e}",
+                info.scene.display()
+            );
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+    }
+    run(RunArgs {
+        scene: Some(info.scene),
+        renderer: args.renderer,
+        view: args.view,
+        export: Some(args.dir),
+        common: crate::cli::SceneArgs {
+            set: info.set,
+            threads: args.threads,
+        },
+        quiet: args.quiet,
+        rigid_in_process: false,
+        run_id: None,
+        checkpoint_every: Some(info.every),
+        resume: true,
+    })
 }
 
 pub fn run(args: RunArgs) -> ExitCode {
@@ -157,6 +212,18 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
     if args.rigid_in_process {
         solver_args.push("--rigid-in-process".into());
+    }
+    if let Some(k) = args.checkpoint_every {
+        if args.export.is_none() {
+            eprintln!(
+                "error: --checkpoint-every: checkpoints are written into the export folder: add --export DIR"
+            );
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+        solver_args.extend(["--checkpoint-every".into(), k.to_string()]);
+    }
+    if args.resume {
+        solver_args.push("--resume".into());
     }
     let mut running = Vec::new();
     match spawn("solver", this_binary(solver_args), &prefix, &tx) {

@@ -17,13 +17,19 @@ fn every_shipped_scene_describes_and_round_trips() {
         }
         let scene = load_scene(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
         let desc = describe(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        // The ground, then one mesh per boundary; one per body.
+        // The ground, then one mesh per static boundary; one per moving wall; one per body.
+        let moving = scene
+            .boundary
+            .iter()
+            .filter(|b| b.motion().is_some())
+            .count();
         assert_eq!(
             desc.statics.len(),
-            1 + scene.boundary.len(),
+            1 + scene.boundary.len() - moving,
             "{}",
             path.display()
         );
+        assert_eq!(desc.moving.len(), moving, "{}", path.display());
         assert_eq!(desc.bodies.len(), scene.body.len());
         let back = SceneDescription::from_toml(&desc.to_toml().unwrap()).unwrap();
         assert_eq!(back, desc, "{}", path.display());

@@ -21,6 +21,8 @@ use crate::RigidWorld;
 
 /// How often the rigid process checks that the fluid process is alive while waiting.
 pub const LIVENESS_SLICE: Duration = Duration::from_millis(250);
+/// After a stop request, how long without forces before the rigid process ends.
+const STOP_SILENCE: Duration = Duration::from_secs(1);
 /// How long it waits for the fluid process to appear.
 pub const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
 
@@ -106,6 +108,7 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
     let mut states: Vec<BodyState> = Vec::with_capacity(count);
     let started = Instant::now();
     let mut solver_seen = false;
+    let mut stopped_at: Option<Instant> = None;
     // Ctrl-C reaches every process of the run: the rigid process keeps answering
     // until the fluid process, stopping after its current step, ends the run.
     let ending = |stop: &AtomicBool| {
@@ -144,6 +147,7 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
                 .notify()
                 .map_err(|e| format!("iceoryx2: cannot notify the fluid process: {e:?}"))?;
             answered = true;
+            stopped_at = None;
         }
         if answered {
             continue;
@@ -152,10 +156,20 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
             Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
             Err(e) => return Err(format!("iceoryx2: waiting for forces failed: {e:?}")),
         }
-        if forces.has_samples().unwrap_or(true) {
+        // An error here (the publisher's side gone) falls through to the liveness check.
+        if forces.has_samples().unwrap_or(false) {
             continue;
         }
-        // Nothing arrived in this slice: is the fluid process still there?
+        // Nothing arrived in this slice. Stopped (Ctrl-C, or the launcher after the
+        // fluid process died) and a second without forces: the fluid process has
+        // ended its last step, or will not send one.
+        if stop.load(Ordering::Relaxed) {
+            let since = *stopped_at.get_or_insert_with(Instant::now);
+            if since.elapsed() > STOP_SILENCE {
+                return Ok(Ending::Stopped);
+            }
+        }
+        // Is the fluid process still there?
         if services::node_alive(prefix, "solver") {
             solver_seen = true;
         } else if solver_seen && stop.load(Ordering::Relaxed) {

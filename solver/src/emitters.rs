@@ -105,6 +105,25 @@ impl Emitters {
         })
     }
 
+    /// What a checkpoint keeps: each inlet's travelled distance, the particles
+    /// emitted and drained.
+    pub fn state(&self) -> (Vec<f64>, u64, u64) {
+        (
+            self.inlets.iter().map(|i| i.travelled).collect(),
+            self.emitted,
+            self.drained,
+        )
+    }
+
+    /// Restores [`Self::state`] (`travelled` has one entry per inlet).
+    pub fn set_state(&mut self, travelled: &[f64], emitted: u64, drained: u64) {
+        for (inlet, d) in self.inlets.iter_mut().zip(travelled) {
+            inlet.travelled = *d;
+        }
+        self.emitted = emitted;
+        self.drained = drained;
+    }
+
     /// The most particles the emitters add over `duration` seconds.
     pub fn capacity_needed(&self, duration: f64) -> usize {
         self.inlets

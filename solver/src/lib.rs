@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod boundary;
+pub mod checkpoint;
 pub mod continuity;
 pub mod coupling;
 pub mod effects;

@@ -351,6 +351,20 @@ impl Simulation {
         Ok(())
     }
 
+    /// The time step the last step took (0 before the first), s.
+    pub fn last_dt(&self) -> f32 {
+        self.last_dt
+    }
+
+    /// Sets the step counter, time and last time step of a restored state, and
+    /// sizes the work arrays to its particle count.
+    pub(crate) fn resume_at(&mut self, step: u64, t: f64, last_dt: f32) {
+        self.step = step;
+        self.t = t;
+        self.last_dt = last_dt;
+        self.fit_sort_buffers();
+    }
+
     /// Tells the rigid side the run is over.
     pub fn finish(&mut self) {
         if let Some(link) = self.link.as_mut() {

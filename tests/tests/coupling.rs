@@ -271,6 +271,79 @@ fn killing_the_rigid_process_stops_the_run_within_two_seconds() {
 
 /// Starts `wcsph run SCENE --export DIR` (a long run) in the background and waits
 /// until `frames` pose frames are written. Returns the launcher and DIR.
+/// Whether `pid` still runs (a zombie waiting to be reaped has stopped).
+fn running(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => stat
+            .rsplit_once(") ")
+            .is_some_and(|(_, rest)| !rest.starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+#[test]
+fn killing_the_fluid_process_or_the_launcher_stops_every_process_within_two_seconds() {
+    for victim in ["solver", "launcher"] {
+        let (mut child, _out) = start_run(&format!("kill-{victim}"), &light_box(500.0, 20.0), 3);
+        let launcher = child.id();
+        let procs = children(launcher);
+        assert!(
+            procs.iter().any(|p| cmdline(*p).contains("proc\0rigid")),
+            "a rigid process runs"
+        );
+        let target = match victim {
+            "launcher" => launcher,
+            _ => *procs
+                .iter()
+                .find(|p| cmdline(**p).contains("proc\0solver"))
+                .expect("a fluid process"),
+        };
+        // SAFETY: kill(2) on a process this test started, or one its child started.
+        unsafe {
+            libc::kill(target as libc::pid_t, libc::SIGKILL);
+        }
+        let killed = Instant::now();
+        loop {
+            let launcher_done = child.try_wait().unwrap().is_some();
+            if launcher_done && !procs.iter().any(|p| running(*p)) {
+                break;
+            }
+            assert!(
+                killed.elapsed() < Duration::from_secs(10),
+                "{victim} killed: processes {procs:?} still run"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let took = killed.elapsed();
+        println!("{victim} killed: every process of the run gone after {took:?}");
+        assert!(
+            took < Duration::from_secs(2),
+            "{victim} killed: the run took {took:?} to stop"
+        );
+        if victim == "solver" {
+            let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+            assert!(
+                stderr.contains("fluid") || stderr.contains("solver"),
+                "the error names the fluid process: {stderr}"
+            );
+        }
+        // The next run cleans up what the killed process left; then nothing of
+        // this run is registered any more.
+        common::services::remove_dead_nodes();
+        let tag = format!("wcsph/run-{launcher}-");
+        if let Ok(entries) = std::fs::read_dir("/tmp/iceoryx2/services") {
+            for e in entries.flatten() {
+                let text = std::fs::read_to_string(e.path()).unwrap_or_default();
+                assert!(
+                    !text.contains(&tag),
+                    "{} is left behind: {text}",
+                    e.path().display()
+                );
+            }
+        }
+    }
+}
+
 fn start_run(name: &str, scene: &str, frames: usize) -> (std::process::Child, PathBuf) {
     let dir = temp_dir(name);
     let path = write_scene(&dir, scene);

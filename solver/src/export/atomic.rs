@@ -4,6 +4,20 @@
 use std::io::Write;
 use std::path::Path;
 
+/// What to tell a user about a failed write: a full disk gets its own hint.
+pub fn explain(path: &Path, e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::StorageFull || e.kind() == std::io::ErrorKind::QuotaExceeded
+    {
+        format!(
+            "cannot write {}: the disk is full ({e}); every file written before it is complete. \
+             Free some space or export to another disk",
+            path.display()
+        )
+    } else {
+        format!("cannot write {}: {e}", path.display())
+    }
+}
+
 pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");

@@ -54,6 +54,34 @@ impl Exporter {
         })
     }
 
+    /// Continues a run resumed after frame `last`: keeps the index rows up to it
+    /// (frames after it are written again as the run reaches them).
+    pub fn resume(&mut self, last: u64) -> Result<(), String> {
+        let index = self.dir.join("frames.csv");
+        let text = std::fs::read_to_string(&index)
+            .map_err(|e| format!("cannot read {}: {e}", index.display()))?;
+        for (n, line) in text.lines().enumerate().skip(1) {
+            let bad = || format!("{}:{}: not `frame,t,step`: {line}", index.display(), n + 1);
+            let mut cols = line.split(',');
+            let (Some(f), Some(t), Some(s)) = (cols.next(), cols.next(), cols.next()) else {
+                return Err(bad());
+            };
+            let f: u64 = f.parse().map_err(|_| bad())?;
+            if f <= last {
+                let t: f64 = t.parse().map_err(|_| bad())?;
+                let s: u64 = s.parse().map_err(|_| bad())?;
+                self.frames.push((f, t, s));
+            }
+        }
+        if self.frames.last().map(|r| r.0) != Some(last) {
+            return Err(format!(
+                "{} does not list frame {last}, the checkpoint's last frame",
+                index.display()
+            ));
+        }
+        Ok(())
+    }
+
     pub fn dir(&self) -> &Path {
         &self.dir
     }
@@ -77,16 +105,14 @@ impl Exporter {
             &format!("t={t:.9} step={step}"),
         );
         let path = Self::frame_path(&self.dir, frame);
-        atomic::write(&path, &self.buffer)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        atomic::write(&path, &self.buffer).map_err(|e| atomic::explain(&path, &e))?;
         self.frames.push((frame, t, step));
         let mut csv = String::from("frame,t,step\n");
         for (f, t, s) in &self.frames {
             let _ = writeln!(csv, "{f},{t:.9},{s}");
         }
         let index = self.dir.join("frames.csv");
-        atomic::write(&index, csv.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", index.display()))
+        atomic::write(&index, csv.as_bytes()).map_err(|e| atomic::explain(&index, &e))
     }
 
     /// Writes each body's shape once, in its own frame, as `DIR/body_<i>.ply`
@@ -103,8 +129,7 @@ impl Exporter {
                 &format!("body {i} ({name}) in its own frame; pose per frame in bodies.csv"),
             );
             let path = self.dir.join(format!("body_{i}.ply"));
-            atomic::write(&path, &self.buffer)
-                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            atomic::write(&path, &self.buffer).map_err(|e| atomic::explain(&path, &e))?;
         }
         Ok(())
     }
@@ -124,8 +149,7 @@ impl Exporter {
             );
         }
         let path = self.dir.join("bodies.csv");
-        atomic::write(&path, self.bodies_csv.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        atomic::write(&path, self.bodies_csv.as_bytes()).map_err(|e| atomic::explain(&path, &e))
     }
 
     pub fn frames_written(&self) -> usize {

@@ -32,6 +32,11 @@ pub struct RunConfig<'a> {
     /// Couple the scene's bodies to the rigid process of this run; `None` steps the
     /// same rapier world inside this process.
     pub rigid: Option<ServicePrefix>,
+    /// Write a checkpoint into the export folder every `every` steps (and the
+    /// description of how to resume it once, at the start).
+    pub checkpoint: Option<crate::checkpoint::CheckpointInfo>,
+    /// Continue from the checkpoint in the export folder instead of starting.
+    pub resume: bool,
 }
 
 /// How a run ended.
@@ -47,6 +52,32 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     let mut exporter = config.export.as_deref().map(Exporter::new).transpose()?;
     let setup = Instant::now();
     let mut sim = Simulation::new(scene)?;
+    let export_dir = || {
+        config
+            .export
+            .clone()
+            .ok_or_else(|| "checkpoints live in the export folder: give --export DIR".to_string())
+    };
+    let resumed = if config.resume {
+        let dir = export_dir()?;
+        let state = crate::checkpoint::State::read(&dir)?;
+        sim.restore(&state)?;
+        if let Some(e) = exporter.as_mut() {
+            e.resume(state.frame)?;
+        }
+        Some(state.frame)
+    } else {
+        None
+    };
+    let checkpoint = match config.checkpoint.as_ref().filter(|c| c.every > 0) {
+        Some(info) => {
+            let dir = export_dir()?;
+            info.write(&dir)?;
+            Some((info.every, dir))
+        }
+        None => None,
+    };
+    let mut checkpoint_buffer = Vec::new();
     if let (Some(prefix), Some(bodies)) = (&config.rigid, &sim.bodies)
         && !bodies.is_empty()
     {
@@ -68,7 +99,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     let frame_dt = 1.0 / scene.output.fps;
     let frames_total = (duration / frame_dt + 1e-9).floor() as u64;
     let mut particles: Vec<FluidParticle> = Vec::with_capacity(sim.fluid.len());
-    let mut frame = 0u64;
+    let mut frame = resumed.unwrap_or(0);
     let mut emit =
         |sim: &Simulation, frame: u64, particles: &mut Vec<FluidParticle>| -> Result<(), String> {
             sim.write_particles(particles);
@@ -91,7 +122,9 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
             }
             Ok(())
         };
-    emit(&sim, 0, &mut particles)?;
+    if resumed.is_none() {
+        emit(&sim, 0, &mut particles)?;
+    }
     let mut progress = progress::Progress::new(config.progress, scene, duration);
     let start = Instant::now();
     let mut ending = Ending::Finished;
@@ -119,6 +152,12 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
             sim.t = next; // land exactly on the frame time despite rounding
             frame += 1;
             emit(&sim, frame, &mut particles)?;
+        }
+        if let Some((every, dir)) = &checkpoint
+            && sim.step % every == 0
+        {
+            sim.checkpoint_state(frame)
+                .write(dir, &mut checkpoint_buffer)?;
         }
         progress.update(&sim, &report, start.elapsed());
     }

@@ -1,0 +1,287 @@
+//! Checkpoints: the fluid's whole state every K steps, written atomically into the
+//! export folder, so that `wcsph resume DIR` continues a run that was stopped or
+//! killed and gives exactly the frames an uninterrupted run gives.
+//!
+//! `DIR/checkpoint.toml` names the scene file (absolute), the `--set` overrides
+//! and a hash of the scene text (resuming refuses a scene that changed);
+//! `DIR/checkpoint.bin` holds the state, little-endian:
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `WCSPHCK1` |
+//! | 8, 8, 4, 8 | step (u64), t (f64), the last dt (f32), last frame written (u64) |
+//! | 8 | n, fluid particles (u64) |
+//! | 12 n, 12 n, 4 n | x, v (3 x f32 each), rho (f32), in the arrays' order |
+//! | 8 + 8 m, 8, 8 | inlets m (u64), each inlet's travelled distance (f64), particles emitted and drained (u64) |
+//!
+//! Everything else a step reads is rebuilt from the scene or recomputed by the
+//! step before it is used (neighbour lists, accelerations, pressures), and the
+//! particle sort is stable, so the resumed run repeats the uninterrupted one bit
+//! for bit.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::simulation::Simulation;
+
+const MAGIC: &[u8; 8] = b"WCSPHCK1";
+
+/// What resuming needs besides the state: how the scene was given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointInfo {
+    /// The scene file, absolute.
+    pub scene: PathBuf,
+    /// The `--set` overrides, in order.
+    pub set: Vec<String>,
+    /// FNV-1a hash of the scene file's text, hex.
+    pub scene_hash: String,
+    /// Steps between checkpoints.
+    pub every: u64,
+}
+
+/// FNV-1a, 64 bits: enough to notice a scene file that changed.
+pub fn text_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    format!("{h:016x}")
+}
+
+pub fn info_path(dir: &Path) -> PathBuf {
+    dir.join("checkpoint.toml")
+}
+
+pub fn state_path(dir: &Path) -> PathBuf {
+    dir.join("checkpoint.bin")
+}
+
+impl CheckpointInfo {
+    pub fn write(&self, dir: &Path) -> Result<(), String> {
+        let text = toml::to_string(self).map_err(|e| e.to_string())?;
+        let path = info_path(dir);
+        crate::export::atomic::write(&path, text.as_bytes())
+            .map_err(|e| crate::export::atomic::explain(&path, &e))
+    }
+
+    pub fn read(dir: &Path) -> Result<Self, String> {
+        let path = info_path(dir);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            format!(
+                "cannot read {}: {e} (a run writes it with --export {} --checkpoint-every K)",
+                path.display(),
+                dir.display()
+            )
+        })?;
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// The state of a run at a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    pub step: u64,
+    pub t: f64,
+    pub last_dt: f32,
+    /// The last output frame written before this state.
+    pub frame: u64,
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    pub rho: Vec<f32>,
+    pub travelled: Vec<f64>,
+    pub emitted: u64,
+    pub drained: u64,
+}
+
+fn put_vec3(out: &mut Vec<u8>, values: &[Vec3]) {
+    for v in values {
+        for c in v.to_array() {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+}
+
+impl State {
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        out.clear();
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&self.step.to_le_bytes());
+        out.extend_from_slice(&self.t.to_le_bytes());
+        out.extend_from_slice(&self.last_dt.to_le_bytes());
+        out.extend_from_slice(&self.frame.to_le_bytes());
+        out.extend_from_slice(&(self.x.len() as u64).to_le_bytes());
+        put_vec3(out, &self.x);
+        put_vec3(out, &self.v);
+        for r in &self.rho {
+            out.extend_from_slice(&r.to_le_bytes());
+        }
+        out.extend_from_slice(&(self.travelled.len() as u64).to_le_bytes());
+        for d in &self.travelled {
+            out.extend_from_slice(&d.to_le_bytes());
+        }
+        out.extend_from_slice(&self.emitted.to_le_bytes());
+        out.extend_from_slice(&self.drained.to_le_bytes());
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<Self, String> {
+        let mut r = Reader { bytes, at: 0 };
+        if r.take(8)? != MAGIC {
+            return Err("not a wcsph checkpoint (bad magic)".into());
+        }
+        let step = r.u64()?;
+        let t = f64::from_le_bytes(r.array()?);
+        let last_dt = f32::from_le_bytes(r.array()?);
+        let frame = r.u64()?;
+        let n = r.u64()? as usize;
+        if n.checked_mul(28).is_none_or(|b| b > bytes.len()) {
+            return Err(format!("truncated: it says {n} particles"));
+        }
+        let x = r.vec3s(n)?;
+        let v = r.vec3s(n)?;
+        let rho = (0..n)
+            .map(|_| r.array().map(f32::from_le_bytes))
+            .collect::<Result<_, _>>()?;
+        let m = r.u64()? as usize;
+        if m > 1 << 20 {
+            return Err(format!("corrupt: it says {m} inlets"));
+        }
+        let travelled = (0..m)
+            .map(|_| r.array().map(f64::from_le_bytes))
+            .collect::<Result<_, _>>()?;
+        let emitted = r.u64()?;
+        let drained = r.u64()?;
+        if r.at != bytes.len() {
+            return Err(format!("{} bytes too many", bytes.len() - r.at));
+        }
+        Ok(Self {
+            step,
+            t,
+            last_dt,
+            frame,
+            x,
+            v,
+            rho,
+            travelled,
+            emitted,
+            drained,
+        })
+    }
+
+    /// Writes `DIR/checkpoint.bin` atomically (`buffer` is reused between calls).
+    pub fn write(&self, dir: &Path, buffer: &mut Vec<u8>) -> Result<(), String> {
+        self.encode(buffer);
+        let path = state_path(dir);
+        crate::export::atomic::write(&path, buffer)
+            .map_err(|e| crate::export::atomic::explain(&path, &e))
+    }
+
+    pub fn read(dir: &Path) -> Result<Self, String> {
+        let path = state_path(dir);
+        let bytes =
+            std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        Self::decode(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        let end = self.at + n;
+        if end > self.bytes.len() {
+            return Err(format!("truncated at byte {}", self.at));
+        }
+        let s = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        Ok(self.take(N)?.try_into().expect("N bytes"))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.array()?))
+    }
+    fn vec3s(&mut self, n: usize) -> Result<Vec<Vec3>, String> {
+        (0..n)
+            .map(|_| {
+                let x = f32::from_le_bytes(self.array()?);
+                let y = f32::from_le_bytes(self.array()?);
+                let z = f32::from_le_bytes(self.array()?);
+                Ok(Vec3::new(x, y, z))
+            })
+            .collect()
+    }
+}
+
+impl Simulation {
+    /// The state to checkpoint, with the last frame written.
+    pub fn checkpoint_state(&self, frame: u64) -> State {
+        let (travelled, emitted, drained) = self
+            .emitters
+            .as_ref()
+            .map(|e| e.state())
+            .unwrap_or_default();
+        State {
+            step: self.step,
+            t: self.t,
+            last_dt: self.last_dt(),
+            frame,
+            x: self.fluid.x.clone(),
+            v: self.fluid.v.clone(),
+            rho: self.fluid.rho.clone(),
+            travelled,
+            emitted,
+            drained,
+        }
+    }
+
+    /// Puts a checkpointed state back into a simulation freshly built from the same scene.
+    pub fn restore(&mut self, s: &State) -> Result<(), String> {
+        if self.bodies.as_ref().is_some_and(|b| !b.is_empty()) {
+            return Err(
+                "resuming a scene with bodies is not supported: the rigid world's contact state is not checkpointed"
+                    .into(),
+            );
+        }
+        let inlets = self
+            .emitters
+            .as_ref()
+            .map(|e| e.state().0.len())
+            .unwrap_or(0);
+        if s.travelled.len() != inlets || s.x.len() != s.v.len() || s.x.len() != s.rho.len() {
+            return Err(format!(
+                "the checkpoint does not fit the scene ({} inlets, the scene has {inlets})",
+                s.travelled.len()
+            ));
+        }
+        if s.x.is_empty() || s.x.iter().chain(&s.v).any(|v| !v.is_finite()) {
+            return Err("the checkpoint holds no particles or non-finite values".into());
+        }
+        let n = s.x.len();
+        let f = &mut self.fluid;
+        // Within the room reserved at start (emitters) or exactly the scene's count.
+        f.x.clear();
+        f.x.extend_from_slice(&s.x);
+        f.v.clear();
+        f.v.extend_from_slice(&s.v);
+        f.rho.clear();
+        f.rho.extend_from_slice(&s.rho);
+        f.a.resize(n, Vec3::ZERO);
+        f.p_over_rho2.resize(n, 0.0);
+        if !f.drho.is_empty() || self.params.continuity {
+            f.drho.resize(n, 0.0);
+        }
+        if let Some(e) = self.emitters.as_mut() {
+            e.set_state(&s.travelled, s.emitted, s.drained);
+        }
+        self.resume_at(s.step, s.t, s.last_dt);
+        Ok(())
+    }
+}

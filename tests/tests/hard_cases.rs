@@ -1,0 +1,281 @@
+//! Hard cases that stay numerically stable (issue 6). Each run is watched frame
+//! by frame for what users of SPH tools report: no NaN or infinity, no fluid
+//! particle outside the tank or stopped by the domain box (a leak), the largest
+//! density deviation under a stated bound, and a total energy that never grows
+//! beyond what gravity released. Suite sizes here; heavier variants are in the
+//! opt-in tier (`cargo test --release -- --ignored`), and so, until they pass,
+//! are the cases still open (marked so, with what fails).
+
+use glam::Vec3;
+use solver::simulation::Simulation;
+
+/// The tank every case uses: `[0, 0, 0]` to `size`, open at the top.
+struct Case {
+    text: String,
+    tank: [f64; 3],
+}
+
+fn case(spacing: f64, tank: [f64; 3], domain_top: f64, physics: &str, fluid: &str) -> Case {
+    let text = format!(
+        r#"
+spacing = {spacing}
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [{x}, {domain_top}, {z}]
+[physics]
+{physics}
+[effects.viscosity]
+fluid = 1e-4
+boundary = 1e-4
+{fluid}
+[[boundary]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [{tx}, {ty}, {tz}]
+"#,
+        x = tank[0] + 0.05,
+        z = tank[2] + 0.05,
+        tx = tank[0],
+        ty = tank[1],
+        tz = tank[2],
+    );
+    Case { text, tank }
+}
+
+/// Potential energy -sum m g . x, J.
+fn potential(sim: &Simulation) -> f64 {
+    let g = sim.params.gravity.as_dvec3();
+    let m = sim.fluid.mass as f64;
+    sim.fluid.x.iter().map(|x| -m * g.dot(x.as_dvec3())).sum()
+}
+
+struct Outcome {
+    worst_compression: f32,
+    /// Largest mean compression of a frame.
+    worst_mean_compression: f64,
+    /// Largest (E_kin + E_pot) - E(0), as a fraction of the energy gravity released by then.
+    worst_energy_gain: f64,
+    max_pressure: f32,
+    frames: usize,
+}
+
+/// Runs `case` for `duration` s, checking every frame; `max_compression` bounds
+/// (rho - rho0) / rho0 of every particle, `max_mean` its mean over the fluid.
+fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcome {
+    let scene = common::scene::parse_scene(&c.text, std::path::Path::new("hard.toml"), &[])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = Simulation::new(&scene).unwrap();
+    let n0 = sim.fluid.len();
+    let e0 = sim.kinetic_energy() + potential(&sim);
+    let p0 = potential(&sim);
+    let mut out = Outcome {
+        worst_compression: 0.0,
+        worst_mean_compression: 0.0,
+        worst_energy_gain: f64::MIN,
+        max_pressure: 0.0,
+        frames: 0,
+    };
+    let eps = 0.25 * scene.spacing as f32;
+    let tank = Vec3::new(c.tank[0] as f32, c.tank[1] as f32, c.tank[2] as f32);
+    wcsph_tests::run_frames(&mut sim, 50.0, duration, |sim| {
+        out.frames += 1;
+        assert_eq!(sim.fluid.len(), n0, "t = {}: particles lost", sim.t);
+        for (i, (x, v)) in sim.fluid.x.iter().zip(&sim.fluid.v).enumerate() {
+            assert!(
+                x.is_finite() && v.is_finite() && sim.fluid.rho[i].is_finite(),
+                "t = {}: particle {i} is not finite: x {x}, v {v}",
+                sim.t
+            );
+            // Inside the tank's walls (it is open at the top: only below the rim counts).
+            if x.y < tank.y {
+                assert!(
+                    x.x > -eps && x.x < tank.x + eps && x.z > -eps && x.z < tank.z + eps,
+                    "t = {}: particle {i} at {x} is through a wall",
+                    sim.t
+                );
+            }
+            assert!(
+                x.y > -eps,
+                "t = {}: particle {i} at {x} is through the floor",
+                sim.t
+            );
+        }
+        assert_eq!(
+            sim.stats.clamped, 0,
+            "t = {}: the domain box stopped particles",
+            sim.t
+        );
+        let compression = sim.stats.density_error_max;
+        out.worst_compression = out.worst_compression.max(compression);
+        assert!(
+            compression < max_compression,
+            "t = {}: compression {:.1} % over the bound {:.0} %",
+            sim.t,
+            100.0 * compression,
+            100.0 * max_compression
+        );
+        let rho0 = sim.params.rho0;
+        let mut mean = 0.0;
+        for &rho in &sim.fluid.rho {
+            out.max_pressure = out.max_pressure.max(sim.params.pressure(rho));
+            mean += ((rho - rho0) / rho0).max(0.0) as f64;
+        }
+        mean /= sim.fluid.len() as f64;
+        out.worst_mean_compression = out.worst_mean_compression.max(mean);
+        assert!(
+            mean < max_mean,
+            "t = {}: mean compression {:.2} % over the bound {:.1} %",
+            sim.t,
+            100.0 * mean,
+            100.0 * max_mean
+        );
+        let released = (p0 - potential(sim)).max(1e-9);
+        let gain = (sim.kinetic_energy() + potential(sim) - e0) / released.max(1e-3 * p0.abs());
+        out.worst_energy_gain = out.worst_energy_gain.max(gain);
+    });
+    out
+}
+
+#[test]
+#[ignore = "open (issue 6): a particle leaves the 3.1 m domain at t = 0.92 s, after the splash"]
+fn a_block_dropped_from_two_metres_splashes_without_leaking_or_gaining_energy() {
+    // A 16 cm cube of water falls 2 m (6.3 m/s at impact) into a 0.6 m tank,
+    // high enough (3 m) that the splash stays in it.
+    let c = case(
+        0.02,
+        [0.6, 3.0, 0.3],
+        3.1,
+        "max_speed = 6.5",
+        "[[fluid]]\nshape = \"box\"\nmin = [0.22, 2.0, 0.07]\nmax = [0.38, 2.16, 0.23]\n",
+    );
+    // The impact at 6.3 m/s is a tenth of c0 = 65 m/s: the water-hammer
+    // compression (rho0 c0 v) / (rho0 c0^2) = v / c0 = 10 %; any particle within
+    // twice that, a fifth of the blow-up guard; the mean within 2 %, twice what
+    // c0 = 10 v_max aims at.
+    let o = watch(&c, 1.0, 0.20, 0.02);
+    println!(
+        "drop: {} frames, worst compression {:.1} % (mean {:.2} %), largest energy gain {:+.2} of what gravity released",
+        o.frames,
+        100.0 * o.worst_compression,
+        100.0 * o.worst_mean_compression,
+        o.worst_energy_gain
+    );
+    // The energy may only fall (viscosity, the impact); 2 % for the elastic energy
+    // that the compressed fluid stores, which this balance leaves out.
+    assert!(
+        o.worst_energy_gain < 0.02,
+        "energy gain {:+.3}",
+        o.worst_energy_gain
+    );
+}
+
+fn column(spacing: f64) -> Case {
+    // A 2 m column of water in a 0.12 m square tank, 3 m high: released at rest
+    // density, the column settles by some millimetres and the rebound throws a
+    // few surface particles up by tens of centimetres (measured: 0.3 m at
+    // spacing 0.04), which fall back into the tank.
+    case(
+        spacing,
+        [0.12, 3.0, 0.12],
+        3.1,
+        "",
+        "[[fluid]]\nshape = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.12, 2.0, 0.12]\n",
+    )
+}
+
+fn column_stays_bounded(spacing: f64, duration: f64) {
+    let c = column(spacing);
+    // Hydrostatic compression at the bottom is rho0 g H / (rho0 c0^2) =
+    // 1 / (2 c0_factor^2) = 0.5 %; released at rest density the column falls onto
+    // itself and rings to about twice that. The mean within 2 % (twice the 1 %
+    // that c0 = 10 v_max aims at), any particle within 20 % (a fifth of the
+    // blow-up guard: single particles at the floor's edges read several times the mean).
+    let o = watch(&c, duration, 0.20, 0.02);
+    let p_bottom = 1000.0 * 9.81 * 2.0;
+    println!(
+        "2 m column, spacing {spacing}, {duration} s: worst compression {:.2} % (mean {:.2} %), largest pressure {:.0} Pa \
+         ({:.2} rho0 g H), largest energy gain {:+.3}",
+        100.0 * o.worst_compression,
+        100.0 * o.worst_mean_compression,
+        o.max_pressure,
+        o.max_pressure as f64 / p_bottom,
+        o.worst_energy_gain
+    );
+    // The bottom carries rho0 g H; the settling's first compression overshoots it
+    // (a column released at rest density rings); 1.5 rho0 g H bounds it.
+    assert!(
+        (o.max_pressure as f64) < 1.5 * p_bottom,
+        "pressure {:.0} Pa against rho0 g H = {p_bottom:.0} Pa",
+        o.max_pressure
+    );
+    assert!(
+        o.worst_energy_gain < 0.02,
+        "energy gain {:+.3}",
+        o.worst_energy_gain
+    );
+}
+
+#[test]
+#[ignore = "open (issue 6): released at rest density, the column throws surface particles out of the 3.1 m domain (t = 0.48 s)"]
+fn a_two_metre_column_kept_for_five_seconds_neither_leaks_nor_builds_pressure() {
+    column_stays_bounded(0.04, 5.0);
+}
+
+#[test]
+#[ignore = "opt-in tier: cargo test --release -- --ignored"]
+fn a_two_metre_column_at_two_centimetres_for_five_seconds() {
+    column_stays_bounded(0.02, 5.0);
+}
+
+#[test]
+fn a_step_past_the_stability_bound_runs_stably_or_stops_with_a_diagnostic() {
+    // The acoustic bound is dt = h / (c0 + v_max) (cfl 1); the run takes a fixed
+    // step 1.5 times the bound at rest (v_max = 0), so past it throughout.
+    let c = case(
+        0.01,
+        [0.5, 0.3, 0.05],
+        0.35,
+        "",
+        "[[fluid]]\nshape = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.2, 0.05]\n",
+    );
+    let mut scene = common::scene::parse_scene(&c.text, std::path::Path::new("cfl.toml"), &[])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let bound = scene.spacing / scene.speed_of_sound();
+    scene.physics.dt = Some(1.5 * bound);
+    let mut sim = Simulation::new(&scene).unwrap();
+    let mut outcome = None;
+    while sim.t < 0.5 {
+        if let Err(e) = sim.step(1.0) {
+            outcome = Some(e.to_string());
+            break;
+        }
+    }
+    match outcome {
+        // Detected: the message says where and what to change.
+        Some(msg) => {
+            println!("dt 1.5 x the bound: stopped at t = {:.4} s: {msg}", sim.t);
+            assert!(
+                msg.contains("blow-up at step") && msg.contains("particle"),
+                "{msg}"
+            );
+            assert!(
+                msg.contains("physics.dt") || msg.contains("non-finite"),
+                "{msg}"
+            );
+        }
+        // Or stable: finite, and compressed no more than a stable run could be.
+        None => {
+            let worst = sim.stats.density_error_max;
+            println!(
+                "dt 1.5 x the bound: ran to 0.5 s, worst compression {:.1} %",
+                100.0 * worst
+            );
+            assert!(sim.fluid.x.iter().all(|x| x.is_finite()));
+            assert!(
+                worst < 0.10,
+                "compression {:.1} % went undetected",
+                100.0 * worst
+            );
+        }
+    }
+}
