@@ -331,3 +331,25 @@ fn bad_render_settings_are_named_with_what_is_allowed() {
     assert_eq!(e.kind, SceneErrorKind::UnknownKey);
     assert!(e.to_string().contains("shadows"), "{e}");
 }
+
+#[test]
+fn bad_motions_are_named_with_the_formula_at_fault() {
+    // GOOD ends with its tank: a motion line joins that boundary.
+    let with = |motion: &str| error(&format!("{GOOD}motion = {motion}\n"));
+    let e = with(r#"{ translate = ["0.1 * sin(", "0", "0"] }"#);
+    assert_eq!(e.key, "boundary[0].motion", "{e}");
+    assert!(e.message.contains("cannot parse"), "{e}");
+    // Evaluates at t = 0 but not later in the run (the default duration is 1 s).
+    let e = with(r#"{ translate = ["1 / (t - 0.5)", "0", "0"] }"#);
+    assert_eq!(e.key, "boundary[0].motion", "{e}");
+    assert!(e.message.contains("t = 0.5"), "{e}");
+    let e = with(r#"{ angle = "t", axis = [0.0, 0.0, 0.0] }"#);
+    assert!(e.message.contains("axis"), "{e}");
+    let e = with(r#"{ angle = "x" }"#);
+    assert!(e.message.contains("angle"), "{e}");
+    let e = with(r#"{ turn = "t" }"#);
+    assert_eq!(e.kind, SceneErrorKind::UnknownKey, "{e}");
+    // And a good one parses.
+    let s = parse(&format!("{GOOD}motion = {{ angle = \"2 * t\" }}\n")).unwrap();
+    assert!(s.boundary[0].motion().is_some());
+}

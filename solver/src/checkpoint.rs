@@ -285,3 +285,50 @@ impl Simulation {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> State {
+        State {
+            step: 42,
+            t: 0.125,
+            last_dt: 1e-4,
+            frame: 3,
+            x: vec![Vec3::new(1.0, 2.0, 3.0), Vec3::splat(0.5)],
+            v: vec![Vec3::ZERO, Vec3::X],
+            rho: vec![1000.0, 1001.5],
+            travelled: vec![0.25],
+            emitted: 7,
+            drained: 2,
+        }
+    }
+
+    #[test]
+    fn a_state_survives_its_encoding() {
+        let mut bytes = Vec::new();
+        state().encode(&mut bytes);
+        assert_eq!(State::decode(&bytes).unwrap(), state());
+    }
+
+    #[test]
+    fn truncated_padded_or_foreign_files_are_refused_with_the_reason() {
+        let mut bytes = Vec::new();
+        state().encode(&mut bytes);
+        for cut in [0, 7, 8, 40, bytes.len() - 1] {
+            let e = State::decode(&bytes[..cut]).unwrap_err();
+            assert!(e.contains("truncated") || e.contains("magic"), "{cut}: {e}");
+        }
+        let mut padded = bytes.clone();
+        padded.push(0);
+        assert!(State::decode(&padded).unwrap_err().contains("too many"));
+        let mut foreign = bytes.clone();
+        foreign[0] = b'X';
+        assert!(State::decode(&foreign).unwrap_err().contains("magic"));
+        // A particle count larger than the file cannot be allocated from.
+        let mut huge = bytes.clone();
+        huge[36..44].copy_from_slice(&u64::MAX.to_le_bytes());
+        assert!(State::decode(&huge).unwrap_err().contains("truncated"));
+    }
+}

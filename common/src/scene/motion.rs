@@ -95,7 +95,11 @@ fn eval(node: &Node<DefaultNumericTypes>, t: f64) -> Result<f64, String> {
         Ok(Value::Float(f)) => f,
         Ok(Value::Int(i)) => i as f64,
         Ok(other) => return Err(format!("gives {other}, not a number")),
-        Err(e) => return Err(format!("cannot be evaluated: {e} (use t and pi)")),
+        Err(e) => {
+            return Err(format!(
+                "cannot be evaluated at t = {t}: {e} (use t and pi)"
+            ));
+        }
     };
     if v.is_finite() {
         Ok(v)
