@@ -50,6 +50,8 @@ pub struct Params {
     pub clamp_negative_pressure: bool,
     /// Boundary samples take pressures extrapolated from the fluid (else Akinci's single term).
     pub extrapolate_boundary_pressure: bool,
+    /// alpha of the normal damping that goes with the extrapolated boundary pressure.
+    pub boundary_damping: f32,
     /// Particle spacing, m.
     pub spacing: f32,
     pub cfl: f32,
@@ -74,6 +76,7 @@ impl Params {
             clamp_negative_pressure: scene.physics.clamp_negative_pressure,
             extrapolate_boundary_pressure: scene.physics.boundary_pressure
                 == common::scene::BoundaryPressure::Extrapolated,
+            boundary_damping: scene.physics.boundary_damping as f32,
             spacing: scene.spacing as f32,
             cfl: scene.physics.cfl as f32,
             fixed_dt: scene.physics.dt.map(|d| d as f32),
@@ -679,6 +682,19 @@ impl Simulation {
         // With extrapolated boundary pressure the sample's p_b / rho0^2 joins the particle's.
         let boundary_dp = &self.boundary_dp;
         let extrapolated = !boundary_dp.is_empty();
+        // The extrapolated pressure's damping along the wall normals: an artificial
+        // viscosity nu = alpha c0 dx in the Laplacian form (eq. 9, factor 2 (d + 2))
+        // between a particle near a wall and the mean motion of the fluid around it,
+        // projected on the sample's normal so that it leaves the slip along walls alone.
+        // Measured against the wall's velocity instead it braked a rotating tank's
+        // water (9.48 rad/s of 10) and damped waves; the full pair term v_ib . x_ib
+        // turned sliding into normal forces (docs/reliability.md).
+        let damping = if extrapolated {
+            params.boundary_damping * params.c0 * params.spacing * 10.0
+        } else {
+            0.0
+        };
+        let eps_d = 0.01 * kernel.support_radius2();
         f.a.par_chunks_mut(BLOCK)
             .zip(self.reaction_scratch.par_chunks_mut(objects))
             .enumerate()
@@ -691,19 +707,39 @@ impl Simulation {
                     let dpi = dp[i];
                     let mut acc = Vec3::ZERO;
                     let mut lap = Vec3::ZERO;
+                    // Near a wall with damping: the Shepard mean of the fluid's velocity
+                    // around i, which the damping measures i's motion against.
+                    let near_wall = damping > 0.0 && !nb.boundary(i).is_empty();
+                    let (mut sw, mut sv) = if near_wall {
+                        let w0 = kernel.w(0.0) / rho[i];
+                        (w0, vi * w0)
+                    } else {
+                        (0.0, Vec3::ZERO)
+                    };
                     for &j in nb.fluid(i) {
                         let j = j as usize;
                         let x_ij = xi - x[j];
                         let r2 = x_ij.length_squared();
-                        let grad = kernel.grad_w(x_ij, r2.sqrt());
+                        let r = r2.sqrt();
+                        let grad = kernel.grad_w(x_ij, r);
                         acc -= grad * (m * (dpi + dp[j]));
+                        if near_wall {
+                            let w = kernel.w(r) / rho[j];
+                            sw += w;
+                            sv += v[j] * w;
+                        }
                         if VISCOSITY {
                             lap +=
                                 grad * (m * (vi - v[j]).dot(x_ij) / (rho[j] * (r2 + visc.eps_h2)));
                         }
                     }
+                    let v_mean = if near_wall { sv / sw } else { Vec3::ZERO };
                     let mut lap_b = Vec3::ZERO;
-                    if dpi != 0.0 || extrapolated || (VISCOSITY && visc.boundary > 0.0) {
+                    if dpi != 0.0
+                        || extrapolated
+                        || damping > 0.0
+                        || (VISCOSITY && visc.boundary > 0.0)
+                    {
                         for &kb in nb.boundary(i) {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
@@ -723,6 +759,16 @@ impl Simulation {
                                 let term = grad * (psi * v_ib.dot(x_ib) / (r2 + visc.eps_h2));
                                 lap_b += term;
                                 a_ib -= term * (visc.boundary / rho[i]);
+                            }
+                            if damping > 0.0 {
+                                // The normal parts only, of i's velocity relative to the
+                                // fluid around it (zero in any smooth flow at the wall's
+                                // scale: a rigid motion, a tank spun up, a wave) and of
+                                // x_ib: a pure damping of i's motion along the normal.
+                                let n = b.n[kb];
+                                let vx = (vi - v_mean).dot(n) * n.dot(x_ib);
+                                let term = n * (n.dot(grad) * b.psi[kb] * vx / (r2 + eps_d));
+                                a_ib -= term * (damping / rho[i]);
                             }
                             acc -= a_ib;
                             let f_b = (a_ib * m).as_dvec3();

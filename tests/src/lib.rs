@@ -6,6 +6,9 @@ use std::path::{Path, PathBuf};
 use common::scene::{Override, Scene, load_scene};
 use solver::simulation::Simulation;
 
+mod runs;
+pub use runs::{Pose, frame_count, read_bodies, read_frame, run_scene};
+
 /// The repository root.
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

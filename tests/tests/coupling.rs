@@ -7,68 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wcsph_tests::{root, temp_dir, wcsph_bin};
-
-/// One body's pose at one output frame, as bodies.csv holds it.
-#[derive(Debug, Clone, Copy)]
-struct Pose {
-    t: f64,
-    x: [f64; 3],
-    q: [f64; 4],
-}
-
-fn read_bodies(dir: &Path, body: usize) -> Vec<Pose> {
-    let text = std::fs::read_to_string(dir.join("bodies.csv")).expect("bodies.csv");
-    let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("frame,t,body,x,y,z,qx,qy,qz,qw"));
-    lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse::<f64>().unwrap())
-                .collect::<Vec<_>>()
-        })
-        .filter(|v| v[2] as usize == body)
-        .map(|v| Pose {
-            t: v[1],
-            x: [v[3], v[4], v[5]],
-            q: [v[6], v[7], v[8], v[9]],
-        })
-        .collect()
-}
-
-fn write_scene(dir: &Path, text: &str) -> PathBuf {
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-/// Runs `wcsph run SCENE --export DIR` (plus `extra`) and returns DIR.
-fn run(name: &str, scene: &str, extra: &[&str]) -> PathBuf {
-    let dir = temp_dir(name);
-    let path = write_scene(&dir, scene);
-    let out = dir.join("out");
-    let result = Command::new(wcsph_bin())
-        .current_dir(root())
-        .args([
-            "run",
-            "--renderer",
-            "none",
-            path.to_str().unwrap(),
-            "--quiet",
-            "--export",
-            out.to_str().unwrap(),
-        ])
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        result.status.success(),
-        "wcsph run failed: {}\n{}",
-        String::from_utf8_lossy(&result.stdout),
-        String::from_utf8_lossy(&result.stderr)
-    );
-    out
-}
+use wcsph_tests::{Pose, read_bodies, root, run_scene, temp_dir, wcsph_bin};
 
 /// A tank of still water `depth` deep, `size` = [x, z] wide, 0.01 m spacing, with `bodies`.
 fn tank(size: [f64; 2], depth: f64, duration: f64, bodies: &str) -> String {
@@ -113,7 +52,7 @@ fn a_sphere_three_times_denser_than_water_sinks_and_rests_on_the_floor() {
             "[[body]]\nshape = \"sphere\"\nradius = {r}\ndensity = 3000.0\nposition = [0.1, 0.085, 0.1]\n"
         ),
     );
-    let out = run("sink", &scene, &[]);
+    let out = run_scene("sink", &scene, &[]);
     let poses = read_bodies(&out, 0);
     // The body's shape is exported once, as a PLY mesh.
     let mesh = std::fs::read(out.join("body_0.ply")).unwrap();
@@ -162,7 +101,7 @@ fn light_box(density: f64, duration: f64) -> String {
 fn a_body_a_tenth_as_dense_as_water_floats_without_jitter() {
     // Explicit staggered coupling fails first for light bodies (added mass): the
     // body's response to the fluid force lags and grows. Here it must stay calm.
-    let poses = read_bodies(&run("light", &light_box(100.0, 1.5), &[]), 0);
+    let poses = read_bodies(&run_scene("light", &light_box(100.0, 1.5), &[]), 0);
     let settled: Vec<&Pose> = poses.iter().filter(|p| p.t >= 0.5).collect();
     let ys: Vec<f64> = settled.iter().map(|p| p.x[1]).collect();
     let (lo, hi) = ys
@@ -192,8 +131,11 @@ fn a_body_a_tenth_as_dense_as_water_floats_without_jitter() {
 #[test]
 fn the_transport_between_processes_changes_nothing() {
     let scene = light_box(400.0, 0.3);
-    let across = read_bodies(&run("transport-ipc", &scene, &[]), 0);
-    let inside = read_bodies(&run("transport-inproc", &scene, &["--rigid-in-process"]), 0);
+    let across = read_bodies(&run_scene("transport-ipc", &scene, &[]), 0);
+    let inside = read_bodies(
+        &run_scene("transport-inproc", &scene, &["--rigid-in-process"]),
+        0,
+    );
     assert_eq!(across.len(), inside.len());
     assert!(across.len() >= 6);
     for (a, b) in across.iter().zip(&inside) {
@@ -346,7 +288,8 @@ fn killing_the_fluid_process_or_the_launcher_stops_every_process_within_two_seco
 
 fn start_run(name: &str, scene: &str, frames: usize) -> (std::process::Child, PathBuf) {
     let dir = temp_dir(name);
-    let path = write_scene(&dir, scene);
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, scene).unwrap();
     let out = dir.join("out");
     let child = Command::new(wcsph_bin())
         .current_dir(root())
@@ -442,8 +385,12 @@ locked = ["z", "rx", "ry"]
     let x0 = sim.bodies.as_ref().unwrap().body_states()[0].position[0];
     let mut impulse = 0.0f64;
     let (mut peak_impulse, mut worst, mut peak_v) = (0.0f64, 0.0f64, 0.0f64);
-    // Until 0.35 s: later the box reaches the far wall, whose contact adds momentum.
-    while sim.t < 0.35 {
+    // Until 0.35 s, or until the box comes within a spacing of the far wall
+    // (x = 0.6), whose contact adds momentum (measured: it gets there at 0.34 s).
+    let clear = |sim: &solver::simulation::Simulation| {
+        sim.bodies.as_ref().unwrap().body_states()[0].position[0] + 0.03 < 0.6 - 0.01
+    };
+    while sim.t < 0.35 && clear(&sim) {
         let report = sim.step(f64::INFINITY).unwrap_or_else(|e| panic!("{e}"));
         impulse += sim.body_forces[0].force[0] as f64 * report.dt as f64;
         let v = sim.bodies.as_ref().unwrap().body_states()[0].linvel[0] as f64;
@@ -527,7 +474,7 @@ fn floating_boxes_settle_to_their_archimedes_draft() {
     // A box of density ratio s floats with s of its height under the surface. Its
     // width/height squared, 2.8, is above 6 s (1 - s) (at most 1.5): it floats
     // upright. It spans the quasi-2D tank across z, frictionless, so no fluid
-    // channel runs along its sides. Measured: -1.9 % (s = 0.3), -0.4 % (s = 0.7)
+    // channel runs along its sides. Measured: -1.1 % (s = 0.3), +2.9 % (s = 0.7)
     // with the default extrapolated boundary pressure; Akinci's single-factor
     // term gives -7 to -8 % (the fluid compresses against the body).
     let h = 0.12;
@@ -570,7 +517,12 @@ fps = 20
         let runs: Vec<_> = [0.3, 0.7]
             .map(|s| {
                 let scene = scene_for(s);
-                scope.spawn(move || (s, run(&format!("float-{s}"), &scene, &["--threads", "1"])))
+                scope.spawn(move || {
+                    (
+                        s,
+                        run_scene(&format!("float-{s}"), &scene, &["--threads", "1"]),
+                    )
+                })
             })
             .into_iter()
             .collect();

@@ -112,6 +112,12 @@ pub struct Physics {
     pub clamp_negative_pressure: bool,
     /// The pressure a boundary sample takes in the pressure force.
     pub boundary_pressure: BoundaryPressure,
+    /// With the extrapolated boundary pressure: a damping of each particle's motion
+    /// along the wall normals, as an artificial viscosity alpha c0 spacing
+    /// (dimensionless alpha; 0 turns it off). The extrapolated pressure is not
+    /// conservative and, undamped, feeds energy into the particles at walls
+    /// (a 2 m column boils within 0.3 s); 0.005 still grows slowly there, 0.01 holds.
+    pub boundary_damping: f64,
     /// How the density is computed: by summation (eq. 5) or by the continuity equation.
     pub density: DensityMethod,
 }
@@ -156,6 +162,7 @@ impl Default for Physics {
             dt: None,
             clamp_negative_pressure: true,
             boundary_pressure: BoundaryPressure::Extrapolated,
+            boundary_damping: 0.02,
             density: DensityMethod::Summation,
         }
     }

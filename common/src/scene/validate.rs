@@ -146,6 +146,14 @@ pub(crate) fn validate(scene: &Scene) -> Vec<Issue> {
     } else {
         c.finite(key(&["physics", "cfl"]), &[p.cfl]);
     }
+    if p.boundary_damping.is_finite() && !(0.0..=1.0).contains(&p.boundary_damping) {
+        c.fail(
+            key(&["physics", "boundary_damping"]),
+            "must lie in [0, 1]; 0.02 is the default (below 0.01 tall columns gain energy at the walls)",
+        );
+    } else {
+        c.finite(key(&["physics", "boundary_damping"]), &[p.boundary_damping]);
+    }
     if p.support_factor.is_finite() && !(1.5..=4.0).contains(&p.support_factor) {
         c.fail(
             key(&["physics", "support_factor"]),

@@ -135,17 +135,21 @@ impl Exporter {
     }
 
     /// Appends the bodies' poses at `frame` to `DIR/bodies.csv`
-    /// (`frame,t,body,x,y,z,qx,qy,qz,qw`: the body frame's origin and orientation).
+    /// (`frame,t,body,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz`: the body frame's origin and
+    /// orientation, the velocity of its centre of mass and its angular velocity).
     pub fn write_bodies(&mut self, frame: u64, t: f64, states: &[BodyState]) -> Result<(), String> {
         if self.bodies_csv.is_empty() {
-            self.bodies_csv.push_str("frame,t,body,x,y,z,qx,qy,qz,qw\n");
+            self.bodies_csv
+                .push_str("frame,t,body,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz\n");
         }
         for (k, s) in states.iter().enumerate() {
             let [x, y, z] = s.position;
             let [qx, qy, qz, qw] = s.rotation;
+            let [vx, vy, vz] = s.linvel;
+            let [wx, wy, wz] = s.angvel;
             let _ = writeln!(
                 self.bodies_csv,
-                "{frame},{t:.9},{k},{x},{y},{z},{qx},{qy},{qz},{qw}"
+                "{frame},{t:.9},{k},{x},{y},{z},{qx},{qy},{qz},{qw},{vx},{vy},{vz},{wx},{wy},{wz}"
             );
         }
         let path = self.dir.join("bodies.csv");
