@@ -1,10 +1,12 @@
 //! The rigid-body side of the coupling: a rapier3d world built from the scene's
 //! bodies and static boundaries ([`world`]), the shapes of bodies as colliders and
-//! as triangle meshes ([`shapes`]), and the rigid process that steps the world in
+//! as triangle meshes ([`shapes`]), the world's state as bytes for checkpoints
+//! ([`snapshot`]), and the rigid process that steps the world in
 //! lockstep with the fluid over iceoryx2 ([`process`]).
 
 pub mod process;
 pub mod shapes;
+pub mod snapshot;
 pub mod world;
 
 pub use world::RigidWorld;

@@ -22,7 +22,7 @@ pub struct RigidWorld {
     /// Artificial added mass of each body, kg (0 when the stabilisation is off).
     added_mass: Vec<f32>,
     /// Each body's acceleration over the last step, m/s^2.
-    last_accel: Vec<Vector>,
+    pub(crate) last_accel: Vec<Vector>,
     substeps: u32,
     /// The moving walls: kinematic bodies that follow their scene trajectories.
     walls: Vec<(RigidBodyHandle, Trajectory)>,
