@@ -735,11 +735,7 @@ impl Simulation {
                     }
                     let v_mean = if near_wall { sv / sw } else { Vec3::ZERO };
                     let mut lap_b = Vec3::ZERO;
-                    if dpi != 0.0
-                        || extrapolated
-                        || damping > 0.0
-                        || (VISCOSITY && visc.boundary > 0.0)
-                    {
+                    if dpi != 0.0 || extrapolated || (VISCOSITY && visc.boundary > 0.0) {
                         for &kb in nb.boundary(i) {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
@@ -762,9 +758,10 @@ impl Simulation {
                             }
                             if damping > 0.0 {
                                 // The normal parts only, of i's velocity relative to the
-                                // fluid around it (zero in any smooth flow at the wall's
-                                // scale: a rigid motion, a tank spun up, a wave) and of
-                                // x_ib: a pure damping of i's motion along the normal.
+                                // fluid around it (zero in a rigid motion, small in a flow
+                                // smooth at the wall's scale; a wave still loses 10-16 % at
+                                // 8 spacings' depth) and of x_ib: a pure damping of i's
+                                // motion along the normal.
                                 let n = b.n[kb];
                                 let vx = (vi - v_mean).dot(n) * n.dot(x_ib);
                                 let term = n * (n.dot(grad) * b.psi[kb] * vx / (r2 + eps_d));
