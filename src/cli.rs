@@ -262,6 +262,13 @@ pub struct RigidArgs {
     /// iceoryx2 service prefix (`wcsph/<run id>`); default: from WCSPH_SERVICE_PREFIX.
     #[arg(long)]
     pub prefix: Option<String>,
+    /// The run's export folder, where the rigid world's snapshots for its
+    /// checkpoints go (`rigid_<step>.bin`).
+    #[arg(long, value_name = "DIR")]
+    pub checkpoint_dir: Option<PathBuf>,
+    /// Continue from the snapshot of the step that DIR/checkpoint.bin names.
+    #[arg(long, requires = "checkpoint_dir")]
+    pub resume: bool,
 }
 
 #[derive(Debug, Args)]

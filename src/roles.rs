@@ -186,7 +186,28 @@ pub fn rigid(args: RigidArgs) -> ExitCode {
             eprintln!("warning: cannot install the Ctrl-C handler: {e}");
         }
     }
-    match rigid::process::run(&scene, &prefix, &stop) {
+    let dir = args.checkpoint_dir.as_deref();
+    let restore = match dir.filter(|_| args.resume) {
+        Some(dir) => match solver::checkpoint::State::read(dir).and_then(|s| {
+            let bytes = solver::checkpoint::read_rigid(dir, s.step)?;
+            Ok((solver::checkpoint::rigid_path(dir, s.step), bytes))
+        }) {
+            Ok(restore) => Some(restore),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
+        },
+        None => None,
+    };
+    let mut write = dir.map(|dir| {
+        move |step: u64, bytes: &[u8]| solver::checkpoint::write_rigid(dir, step, bytes)
+    });
+    let checkpoints = rigid::process::Checkpoints {
+        restore,
+        write: write.as_mut().map(|w| w as rigid::process::SnapshotWriter),
+    };
+    match rigid::process::run(&scene, &prefix, &stop, checkpoints) {
         Ok(rigid::process::Ending::Finished) => ExitCode::SUCCESS,
         Ok(rigid::process::Ending::Stopped) => ExitCode::from(EXIT_INTERRUPTED),
         Err(e) => {

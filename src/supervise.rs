@@ -178,6 +178,22 @@ pub fn run(args: RunArgs) -> ExitCode {
             return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
         }
     }
+    // A checkpoint that cannot be resumed fails now, before any process starts.
+    if args.resume
+        && let Some(dir) = &args.export
+    {
+        let checked = solver::checkpoint::State::read(dir).and_then(|state| {
+            if scene.body.is_empty() {
+                Ok(())
+            } else {
+                solver::checkpoint::read_rigid(dir, state.step).map(|_| ())
+            }
+        });
+        if let Err(e) = checked {
+            eprintln!("error: {e}");
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+    }
     // Shared memory that crashed runs left behind would otherwise linger.
     services::remove_dead_nodes();
     let prefix = match args.run_id.as_deref().map(ServicePrefix::new).transpose() {
@@ -234,12 +250,14 @@ pub fn run(args: RunArgs) -> ExitCode {
         }
     }
     if with_rigid {
-        match spawn(
-            "rigid",
-            this_binary(role_args("rigid", &scene_path, &args.common.set)),
-            &prefix,
-            &tx,
-        ) {
+        let mut rigid_args = role_args("rigid", &scene_path, &args.common.set);
+        if let (Some(dir), Some(_)) = (&args.export, args.checkpoint_every) {
+            rigid_args.extend(["--checkpoint-dir".into(), dir.display().to_string()]);
+            if args.resume {
+                rigid_args.push("--resume".into());
+            }
+        }
+        match spawn("rigid", this_binary(rigid_args), &prefix, &tx) {
             Ok(s) => running.push(s),
             Err(e) => {
                 eprintln!("error: cannot start the rigid process: {e}");

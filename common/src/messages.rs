@@ -66,10 +66,20 @@ pub struct ForcesHeader {
     pub dt: f64,
     /// Number of bodies in the payload.
     pub count: u64,
+    /// Requests, a set of `FORCES_*` bits; 0 for a plain step.
+    pub flags: u64,
 }
 
 /// `ForcesHeader::step` of the message that ends a run: the rigid process exits.
 pub const FORCES_END: u64 = u64::MAX;
+
+/// `ForcesHeader::flags` bit: before stepping, write a snapshot of the rigid world
+/// at `step` for the run's checkpoint (sent with `dt` = 0 when the fluid process
+/// checkpoints; the answer's poses come after the snapshot is on disk).
+pub const FORCES_SNAPSHOT: u64 = 1;
+
+/// Every `ForcesHeader::flags` bit this protocol version defines.
+pub const FORCES_KNOWN_FLAGS: u64 = FORCES_SNAPSHOT;
 
 /// The state of one body, in world coordinates.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -115,7 +125,7 @@ pub struct DescriptionHeader {
 }
 
 /// Protocol version, bumped on any change to a layout or a service name.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 #[cfg(test)]
 mod tests {
@@ -153,9 +163,10 @@ mod tests {
         // docs/protocol.md: sizes, alignments and offsets of the coupling messages.
         assert_eq!(std::mem::size_of::<BodyForce>(), 24);
         assert_eq!(std::mem::offset_of!(BodyForce, torque), 12);
-        assert_eq!(std::mem::size_of::<ForcesHeader>(), 32);
+        assert_eq!(std::mem::size_of::<ForcesHeader>(), 40);
         assert_eq!(std::mem::offset_of!(ForcesHeader, dt), 16);
         assert_eq!(std::mem::offset_of!(ForcesHeader, count), 24);
+        assert_eq!(std::mem::offset_of!(ForcesHeader, flags), 32);
         assert_eq!(std::mem::size_of::<BodyState>(), 64);
         assert_eq!(std::mem::align_of::<BodyState>(), 4);
         assert_eq!(std::mem::offset_of!(BodyState, rotation), 12);

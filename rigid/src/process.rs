@@ -5,7 +5,9 @@
 //! [`LIVENESS_SLICE`], checking between them that the fluid process is alive),
 //! takes the force message of step n, checks it, steps the world by its dt and
 //! publishes the poses for step n + 1 on `<prefix>/coupling/poses`, then notifies
-//! `<prefix>/coupling/poses/ready`.
+//! `<prefix>/coupling/poses/ready`. A message with the `FORCES_SNAPSHOT` flag
+//! first hands the world's snapshot to the run's checkpoint writer; a run that
+//! resumes starts from such a snapshot instead of the scene's initial state.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -13,7 +15,10 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 
-use common::messages::{BodyForce, BodyState, FORCES_END, ForcesHeader, PosesHeader};
+use common::messages::{
+    BodyForce, BodyState, FORCES_END, FORCES_KNOWN_FLAGS, FORCES_SNAPSHOT, ForcesHeader,
+    PosesHeader,
+};
 use common::scene::Scene;
 use common::services::{self, ServicePrefix};
 
@@ -55,6 +60,12 @@ pub fn check_forces(
             forces.len()
         ));
     }
+    if h.flags & !FORCES_KNOWN_FLAGS != 0 {
+        return Err(format!(
+            "malformed force message for step {}: unknown request flags {:#x} (a fluid process of another protocol version?)",
+            h.step, h.flags
+        ));
+    }
     if !(h.dt.is_finite() && h.dt >= 0.0) {
         return Err(format!(
             "malformed force message for step {}: dt = {}",
@@ -72,10 +83,34 @@ pub fn check_forces(
     Ok(())
 }
 
+/// Writes the world's snapshot at a step: `(step, bytes)`.
+pub type SnapshotWriter<'a> = &'a mut dyn FnMut(u64, &[u8]) -> Result<(), String>;
+
+/// Where the rigid process's checkpoints come from and go to.
+#[derive(Default)]
+pub struct Checkpoints<'a> {
+    /// A snapshot ([`RigidWorld::snapshot`]) to continue from instead of the
+    /// scene's start, and the file it was read from (for errors).
+    pub restore: Option<(std::path::PathBuf, Vec<u8>)>,
+    /// Writes the snapshot of the world at a step (`(step, bytes)`) when the fluid
+    /// process asks for one; `None` refuses such requests.
+    pub write: Option<SnapshotWriter<'a>>,
+}
+
 /// Runs the rigid side of `scene` for the run `prefix` until the fluid process
 /// ends the run, stops, or `stop` is set.
-pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<Ending, String> {
+pub fn run(
+    scene: &Scene,
+    prefix: &ServicePrefix,
+    stop: &AtomicBool,
+    mut checkpoints: Checkpoints,
+) -> Result<Ending, String> {
     let mut world = RigidWorld::new(scene)?;
+    if let Some((path, bytes)) = &checkpoints.restore {
+        world
+            .restore(bytes)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
     let count = world.len();
     let node = services::named_node(prefix, "rigid")?;
     let forces_service = services::open_body_forces(&node, prefix)?;
@@ -129,6 +164,16 @@ pub fn run(scene: &Scene, prefix: &ServicePrefix, stop: &AtomicBool) -> Result<E
                 return Ok(ending(stop));
             }
             check_forces(&h, sample.payload(), world.step, count)?;
+            if h.flags & FORCES_SNAPSHOT != 0 {
+                let write = checkpoints.write.as_mut().ok_or_else(|| {
+                    format!(
+                        "the fluid process asked for a checkpoint of the rigid world at step {}, \
+                         but this rigid process has no checkpoint folder (the launcher gives --checkpoint-dir DIR)",
+                        h.step
+                    )
+                })?;
+                write(world.step, &world.snapshot()?)?;
+            }
             world.step(sample.payload(), h.dt);
             world.write_states(&mut states);
             let header = PosesHeader {
@@ -199,6 +244,7 @@ mod tests {
             t: 0.1,
             dt: 1e-4,
             count: 1,
+            flags: 0,
         };
         let f = [BodyForce::default()];
         assert!(check_forces(&good, &f, 3, 1).is_ok());
@@ -210,6 +256,14 @@ mod tests {
         assert!(e.contains("the scene has 2"), "{e}");
         let e = check_forces(&ForcesHeader { dt: -1.0, ..good }, &f, 3, 1).unwrap_err();
         assert!(e.contains("dt = -1"), "{e}");
+        let snapshot = ForcesHeader {
+            flags: FORCES_SNAPSHOT,
+            dt: 0.0,
+            ..good
+        };
+        assert!(check_forces(&snapshot, &f, 3, 1).is_ok());
+        let e = check_forces(&ForcesHeader { flags: 6, ..good }, &f, 3, 1).unwrap_err();
+        assert!(e.contains("unknown request flags 0x6"), "{e}");
         let nan = [BodyForce {
             force: [f32::NAN, 0.0, 0.0],
             torque: [0.0; 3],

@@ -18,6 +18,12 @@
 //! step before it is used (neighbour lists, accelerations, pressures), and the
 //! particle sort is stable, so the resumed run repeats the uninterrupted one bit
 //! for bit.
+//!
+//! With bodies, `DIR/rigid_<step>.bin` (step in 12 digits) holds the rigid world
+//! at that step ([`rigid::RigidWorld::snapshot`]: rapier's sets with contacts and
+//! warm starts), written by whoever steps the bodies (the rigid process, or this
+//! process with `--rigid-in-process`) before `checkpoint.bin` names the step; older
+//! ones are deleted after it. The bodies' poses come back from the restored world.
 
 use std::path::{Path, PathBuf};
 
@@ -58,6 +64,51 @@ pub fn info_path(dir: &Path) -> PathBuf {
 
 pub fn state_path(dir: &Path) -> PathBuf {
     dir.join("checkpoint.bin")
+}
+
+/// The rigid world's snapshot at `step`.
+pub fn rigid_path(dir: &Path, step: u64) -> PathBuf {
+    dir.join(format!("rigid_{step:012}.bin"))
+}
+
+/// Writes the rigid world's snapshot at `step` atomically.
+pub fn write_rigid(dir: &Path, step: u64, bytes: &[u8]) -> Result<(), String> {
+    let path = rigid_path(dir, step);
+    crate::export::atomic::write(&path, bytes)
+        .map_err(|e| crate::export::atomic::explain(&path, &e))
+}
+
+/// Reads the rigid world's snapshot that belongs to the checkpoint of `step`.
+pub fn read_rigid(dir: &Path, step: u64) -> Result<Vec<u8>, String> {
+    let path = rigid_path(dir, step);
+    std::fs::read(&path).map_err(|e| {
+        format!(
+            "cannot read {}: {e}; the checkpoint of step {step} needs the rigid world's snapshot \
+             written with it (start the run again from the beginning)",
+            path.display()
+        )
+    })
+}
+
+/// Deletes the rigid snapshots of steps other than `keep` (the checkpoint now on disk).
+pub fn remove_stale_rigid(dir: &Path, keep: u64) -> Result<(), String> {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("cannot list {}: {e}", dir.display()))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(step) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix("rigid_")?.strip_suffix(".bin"))
+            .and_then(|s| s.parse::<u64>().ok())
+        else {
+            continue;
+        };
+        if step != keep {
+            std::fs::remove_file(entry.path())
+                .map_err(|e| format!("cannot delete {}: {e}", entry.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 impl CheckpointInfo {
@@ -243,13 +294,9 @@ impl Simulation {
     }
 
     /// Puts a checkpointed state back into a simulation freshly built from the same scene.
+    /// With bodies, [`Simulation::attach`] a rigid side restored to the same step
+    /// afterwards: it places the bodies at their poses of that step.
     pub fn restore(&mut self, s: &State) -> Result<(), String> {
-        if self.bodies.as_ref().is_some_and(|b| !b.is_empty()) {
-            return Err(
-                "resuming a scene with bodies is not supported: the rigid world's contact state is not checkpointed"
-                    .into(),
-            );
-        }
         let inlets = self
             .emitters
             .as_ref()

@@ -342,6 +342,7 @@ impl Simulation {
             t: self.t,
             dt: 0.0,
             count: bodies.len() as u64,
+            flags: 0,
         };
         link.send(hello, &self.body_forces)
             .map_err(StepError::Coupling)?;
@@ -352,6 +353,29 @@ impl Simulation {
             .map_err(StepError::Motion)?;
         self.link = Some(link);
         Ok(())
+    }
+
+    /// Asks the rigid side to write its snapshot for a checkpoint at the current
+    /// step, and waits until it has (its answer, the unchanged poses, comes after).
+    /// Without bodies there is nothing to do.
+    pub fn snapshot_bodies(&mut self) -> Result<(), StepError> {
+        let (Some(bodies), Some(link)) = (self.bodies.as_ref(), self.link.as_mut()) else {
+            return Ok(());
+        };
+        if bodies.is_empty() {
+            return Ok(());
+        }
+        let request = ForcesHeader {
+            step: self.step,
+            t: self.t,
+            dt: 0.0,
+            count: bodies.len() as u64,
+            flags: common::messages::FORCES_SNAPSHOT,
+        };
+        link.send(request, &self.body_forces)
+            .map_err(StepError::Coupling)?;
+        link.receive(self.step, &mut self.states)
+            .map_err(StepError::Coupling)
     }
 
     /// The time step the last step took (0 before the first), s.
@@ -493,6 +517,7 @@ impl Simulation {
             t: self.t,
             dt: dt as f64,
             count: self.body_forces.len() as u64,
+            flags: 0,
         };
         link.send(header, &self.body_forces)
             .map_err(StepError::Coupling)

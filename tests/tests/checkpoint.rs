@@ -4,7 +4,7 @@
 //! changed scene or a missing checkpoint is refused with a clear error.
 
 use std::os::unix::process::CommandExt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -31,13 +31,14 @@ fn run(scene: &Path, export: &Path, extra: &[&str]) -> Command {
     c
 }
 
+/// The frames, their index and the bodies' poses, by name.
 fn frames(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
         .unwrap()
         .filter_map(|e| {
             let p = e.ok()?.path();
             let name = p.file_name()?.to_str()?.to_string();
-            (name.starts_with("fluid_") || name == "frames.csv")
+            (name.starts_with("fluid_") || name == "frames.csv" || name == "bodies.csv")
                 .then(|| (name, std::fs::read(&p).unwrap()))
         })
         .collect();
@@ -45,19 +46,28 @@ fn frames(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
-#[test]
-fn a_killed_run_resumes_to_the_frames_of_an_uninterrupted_one() {
-    let scene = root().join("scenes/dam_break.toml");
-    let dir = temp_dir("checkpoint");
+/// Runs `scene` whole, then again with a checkpoint every `every` steps, killed
+/// with SIGKILL (every process of the run) once a checkpoint after frame 2 is on
+/// disk, then resumed; asserts that the resumed folder holds the uninterrupted
+/// run's files byte for byte. Returns the resumed folder.
+fn kill_and_resume(scene: &Path, name: &str, extra: &[&str], every: u64, files: usize) -> PathBuf {
+    let dir = temp_dir(name);
     let (whole, parts) = (dir.join("whole"), dir.join("resumed"));
-    let status = run(&scene, &whole, &[]).status().unwrap();
+    let status = run(scene, &whole, extra).status().unwrap();
     assert!(status.success(), "the uninterrupted run failed: {status}");
     let expected = frames(&whole);
-    assert_eq!(expected.len(), 1 + 9, "frames 0..8 and frames.csv");
+    assert_eq!(
+        expected.len(),
+        files,
+        "{:?}",
+        expected.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
 
     // The same run with checkpoints, in its own process group so that the kill
-    // reaches every process of it (launcher and fluid process).
-    let mut child = run(&scene, &parts, &["--checkpoint-every", "200"])
+    // reaches every process of it (launcher, fluid and rigid processes).
+    let every = every.to_string();
+    let mut child = run(scene, &parts, extra)
+        .args(["--checkpoint-every", &every])
         .process_group(0)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -109,6 +119,49 @@ fn a_killed_run_resumes_to_the_frames_of_an_uninterrupted_one() {
     for ((name, a), (_, b)) in expected.iter().zip(&resumed) {
         assert!(a == b, "{name} differs from the uninterrupted run's");
     }
+    parts
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_frames_of_an_uninterrupted_one() {
+    let scene = root().join("scenes/dam_break.toml");
+    // Frames 0..8 and frames.csv.
+    kill_and_resume(&scene, "checkpoint", &[], 200, 1 + 9);
+}
+
+/// With bodies the rigid process writes its world (contacts and warm starts
+/// included) beside each checkpoint, and restores it on resume: the fluid frames
+/// and the bodies' poses repeat the uninterrupted run's bit for bit.
+#[test]
+fn a_killed_run_with_floating_bodies_resumes_to_the_same_frames_and_poses() {
+    let scene = root().join("scenes/floating_boxes.toml");
+    let set = ["--set", "spacing=0.02"];
+    // Frames 0..8, frames.csv and bodies.csv.
+    let parts = kill_and_resume(&scene, "checkpoint-bodies", &set, 150, 2 + 9);
+    // Only the last checkpoint's rigid snapshot is left (the resumed run's
+    // checkpoints removed the older ones, and any a kill left behind).
+    let last = solver::checkpoint::State::read(&parts).unwrap().step;
+    let snapshots: Vec<_> = std::fs::read_dir(&parts)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.starts_with("rigid_"))
+        .collect();
+    assert_eq!(snapshots, [format!("rigid_{last:012}.bin")]);
+
+    // Without its rigid snapshot a checkpoint cannot be resumed: refused before
+    // any process starts, naming the file.
+    std::fs::remove_file(parts.join(&snapshots[0])).unwrap();
+    let out = Command::new(wcsph_bin())
+        .args(["resume", "--quiet"])
+        .arg(&parts)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&snapshots[0]) && err.contains("rigid world's snapshot"),
+        "{err}"
+    );
 }
 
 #[test]

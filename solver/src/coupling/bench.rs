@@ -3,6 +3,7 @@
 //! one body coupled across processes against the same run coupled in one process.
 
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use common::messages::{BodyForce, BodyState, ForcesHeader};
@@ -93,7 +94,8 @@ pub fn run<G>(
         let prefix = ServicePrefix::unique();
         let _rigid = start_rigid(&file, &prefix)?;
         let mut sim = Simulation::new(&scene)?;
-        let mut link = IpcLink::connect(&prefix, 1, Duration::from_secs(5))?;
+        let mut link =
+            IpcLink::connect(&prefix, 1, Duration::from_secs(5), &AtomicBool::new(false))?;
         if round == 0 {
             // Exchanges with dt = 0 ask for the current poses: the transport alone.
             let hello = ForcesHeader {
@@ -101,6 +103,7 @@ pub fn run<G>(
                 t: 0.0,
                 dt: 0.0,
                 count: 1,
+                flags: 0,
             };
             let forces = [BodyForce::default()];
             let mut states: Vec<BodyState> = Vec::with_capacity(1);

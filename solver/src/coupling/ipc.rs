@@ -5,6 +5,7 @@
 //! listener with a deadline; a rigid process that does not answer in time is
 //! reported by name, dead or stuck.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -43,11 +44,13 @@ fn rigid_status(prefix: &ServicePrefix) -> &'static str {
 
 impl IpcLink {
     /// Opens the coupling services of the run and waits until the rigid process's
-    /// ports exist (up to [`STARTUP_TIMEOUT`]).
+    /// ports exist (up to [`STARTUP_TIMEOUT`], or until `stop` is set: the launcher
+    /// stops the run when the rigid process failed to start).
     pub fn connect(
         prefix: &ServicePrefix,
         count: usize,
         timeout: Duration,
+        stop: &AtomicBool,
     ) -> Result<Self, String> {
         let node = services::named_node(prefix, "solver")?;
         let forces_service = services::open_body_forces(&node, prefix)?;
@@ -83,6 +86,13 @@ impl IpcLink {
                 && poses_service.dynamic_config().number_of_publishers() >= 1;
             if ready {
                 break;
+            }
+            if stop.load(Ordering::Relaxed) {
+                return Err(format!(
+                    "stopped while waiting for the rigid process to connect to {} ({})",
+                    prefix.body_forces(),
+                    rigid_status(prefix)
+                ));
             }
             let left = STARTUP_TIMEOUT.saturating_sub(start.elapsed());
             if left.is_zero() {

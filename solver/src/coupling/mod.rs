@@ -7,7 +7,9 @@
 pub mod bench;
 pub mod ipc;
 
-use common::messages::{BodyForce, BodyState, ForcesHeader};
+use std::path::PathBuf;
+
+use common::messages::{BodyForce, BodyState, FORCES_SNAPSHOT, ForcesHeader};
 use rigid::RigidWorld;
 
 /// The rigid side of the coupling, as the solver sees it.
@@ -27,6 +29,8 @@ pub trait RigidLink {
 pub struct InProcess {
     pub world: RigidWorld,
     pending: Option<(ForcesHeader, Vec<BodyForce>)>,
+    /// The checkpoint folder the world's snapshots go to, when the run checkpoints.
+    checkpoints: Option<PathBuf>,
 }
 
 impl InProcess {
@@ -34,12 +38,32 @@ impl InProcess {
         Self {
             world,
             pending: None,
+            checkpoints: None,
         }
+    }
+
+    /// Writes the world's snapshot into `dir` when the fluid asks for one (as the
+    /// rigid process does).
+    pub fn with_checkpoints(mut self, dir: PathBuf) -> Self {
+        self.checkpoints = Some(dir);
+        self
     }
 }
 
 impl RigidLink for InProcess {
     fn send(&mut self, header: ForcesHeader, forces: &[BodyForce]) -> Result<(), String> {
+        if header.flags & FORCES_SNAPSHOT != 0 {
+            let dir = self.checkpoints.as_ref().ok_or(
+                "a rigid-world snapshot was asked for, but the in-process rigid world has no checkpoint folder",
+            )?;
+            if self.world.step != header.step {
+                return Err(format!(
+                    "a snapshot for step {} was asked for; the in-process rigid world is at step {}",
+                    header.step, self.world.step
+                ));
+            }
+            crate::checkpoint::write_rigid(dir, self.world.step, &self.world.snapshot()?)?;
+        }
         let pending = self.pending.get_or_insert_with(|| (header, Vec::new()));
         pending.0 = header;
         pending.1.clear();

@@ -54,8 +54,9 @@ impl Exporter {
         })
     }
 
-    /// Continues a run resumed after frame `last`: keeps the index rows up to it
-    /// (frames after it are written again as the run reaches them).
+    /// Continues a run resumed after frame `last`: keeps the rows of the index and
+    /// of bodies.csv up to it (frames after it are written again as the run
+    /// reaches them).
     pub fn resume(&mut self, last: u64) -> Result<(), String> {
         let index = self.dir.join("frames.csv");
         let text = std::fs::read_to_string(&index)
@@ -78,6 +79,28 @@ impl Exporter {
                 "{} does not list frame {last}, the checkpoint's last frame",
                 index.display()
             ));
+        }
+        let bodies = self.dir.join("bodies.csv");
+        if bodies.exists() {
+            let text = std::fs::read_to_string(&bodies)
+                .map_err(|e| format!("cannot read {}: {e}", bodies.display()))?;
+            for (n, line) in text.lines().enumerate() {
+                let keep = n == 0
+                    || match line.split(',').next().map(str::parse::<u64>) {
+                        Some(Ok(f)) => f <= last,
+                        _ => {
+                            return Err(format!(
+                                "{}:{}: not `frame,t,body,...`: {line}",
+                                bodies.display(),
+                                n + 1
+                            ));
+                        }
+                    };
+                if keep {
+                    self.bodies_csv.push_str(line);
+                    self.bodies_csv.push('\n');
+                }
+            }
         }
         Ok(())
     }

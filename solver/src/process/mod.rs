@@ -13,6 +13,7 @@ use common::messages::{FluidParticle, FrameHeader};
 use common::scene::Scene;
 use common::services::ServicePrefix;
 
+use crate::coupling::InProcess;
 use crate::coupling::ipc::IpcLink;
 use crate::export::Exporter;
 use crate::simulation::Simulation;
@@ -65,7 +66,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         if let Some(e) = exporter.as_mut() {
             e.resume(state.frame)?;
         }
-        Some(state.frame)
+        Some((state.step, state.frame))
     } else {
         None
     };
@@ -78,12 +79,28 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         None => None,
     };
     let mut checkpoint_buffer = Vec::new();
-    if let (Some(prefix), Some(bodies)) = (&config.rigid, &sim.bodies)
-        && !bodies.is_empty()
-    {
-        let timeout = std::time::Duration::from_secs_f64(scene.coupling.timeout);
-        let link = IpcLink::connect(prefix, bodies.len(), timeout)?;
-        sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
+    let has_bodies = sim.bodies.as_ref().is_some_and(|b| !b.is_empty());
+    if has_bodies {
+        match &config.rigid {
+            Some(prefix) => {
+                // The rigid process restores its own snapshot when resuming.
+                let timeout = std::time::Duration::from_secs_f64(scene.coupling.timeout);
+                let link = IpcLink::connect(prefix, scene.body.len(), timeout, config.stop)?;
+                sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
+            }
+            None if checkpoint.is_some() || resumed.is_some() => {
+                let mut world = rigid::RigidWorld::new(scene)?;
+                if let Some((step, _)) = resumed {
+                    world.restore(&crate::checkpoint::read_rigid(&export_dir()?, step)?)?;
+                }
+                let mut link = InProcess::new(world);
+                if let Some((_, dir)) = &checkpoint {
+                    link = link.with_checkpoints(dir.clone());
+                }
+                sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
+            }
+            None => {}
+        }
     }
     let setup_time = setup.elapsed();
     if let Some(e) = exporter.as_mut() {
@@ -99,7 +116,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     let frame_dt = 1.0 / scene.output.fps;
     let frames_total = (duration / frame_dt + 1e-9).floor() as u64;
     let mut particles: Vec<FluidParticle> = Vec::with_capacity(sim.fluid.len());
-    let mut frame = resumed.unwrap_or(0);
+    let mut frame = resumed.map_or(0, |(_, frame)| frame);
     let mut emit =
         |sim: &Simulation, frame: u64, particles: &mut Vec<FluidParticle>| -> Result<(), String> {
             sim.write_particles(particles);
@@ -156,8 +173,14 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         if let Some((every, dir)) = &checkpoint
             && sim.step % every == 0
         {
+            // The rigid snapshot of this step first: a checkpoint.bin on disk always
+            // has its rigid_<step>.bin (crate::checkpoint).
+            sim.snapshot_bodies().map_err(|e| e.to_string())?;
             sim.checkpoint_state(frame)
                 .write(dir, &mut checkpoint_buffer)?;
+            if has_bodies {
+                crate::checkpoint::remove_stale_rigid(dir, sim.step)?;
+            }
         }
         progress.update(&sim, &report, start.elapsed());
     }
