@@ -22,6 +22,10 @@ pub enum Command {
     Check(CheckArgs),
     /// Benchmark the solver on the dam break at several sizes.
     Bench(BenchArgs),
+    /// Measure what accuracy costs: refine and sweep the settings of three cases
+    /// against their references, and write docs/accuracy.md with tables, plots
+    /// and the raw CSV (about 30 min; --quick in about 2).
+    Study(StudyArgs),
     /// Continue a run from the checkpoint in its export folder (written with
     /// `--export DIR --checkpoint-every K`): the frames it writes are those the
     /// uninterrupted run would have written.
@@ -211,6 +215,20 @@ pub struct CheckArgs {
     pub scene: PathBuf,
     #[command(flatten)]
     pub common: SceneArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// Two spacings per case and no sweep: checks that refinement lowers the errors.
+    #[arg(long)]
+    pub quick: bool,
+    /// Folder for accuracy.md and accuracy/ (plots, CSV) [default: docs, or
+    /// out/study-quick with --quick].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Args)]

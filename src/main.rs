@@ -5,6 +5,7 @@
 
 mod cli;
 mod roles;
+mod study;
 mod supervise;
 
 use std::process::ExitCode;
@@ -25,6 +26,17 @@ fn main() -> ExitCode {
         cli::Command::Resume(args) => supervise::resume(args),
         cli::Command::Check(args) => roles::check(args),
         cli::Command::Bench(args) => roles::bench(args),
+        cli::Command::Study(args) => study::study(study::StudyOptions {
+            out: args.out.unwrap_or_else(|| {
+                if args.quick {
+                    "out/study-quick".into()
+                } else {
+                    "docs".into()
+                }
+            }),
+            quick: args.quick,
+            threads: args.threads,
+        }),
         cli::Command::Render(args) => roles::render(args),
         cli::Command::Proc(p) => match p {
             cli::Proc::Solver(args) => roles::solver(args),

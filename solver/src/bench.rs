@@ -20,6 +20,7 @@ pub fn dam_break_scene(target: usize) -> Scene {
     Scene {
         name: format!("bench_dam_break_{target}"),
         description: String::new(),
+        quality: None,
         spacing: dx,
         domain: Domain {
             min: [-2.0 * dx; 3],

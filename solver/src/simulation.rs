@@ -1113,6 +1113,29 @@ mod tests {
                 .collect::<Vec<_>>(),
             vec![("viscosity", 3)]
         );
+        // Every effect on: each runs once per step; then each alone.
+        scene.effects.xsph = Some(common::scene::Xsph::default());
+        scene.effects.surface_tension = Some(common::scene::SurfaceTension::default());
+        let mut sim = Simulation::new(&scene).unwrap();
+        for _ in 0..2 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        let mut ran: Vec<(&str, u64)> =
+            sim.times.effects.iter().map(|(n, _, r)| (*n, *r)).collect();
+        ran.sort();
+        assert_eq!(
+            ran,
+            vec![("surface tension", 2), ("viscosity", 2), ("xsph", 2)]
+        );
+        scene.effects.viscosity = None;
+        scene.effects.surface_tension = None;
+        let sim = Simulation::new(&scene).unwrap();
+        assert_eq!(
+            sim.effects.iter().map(|e| e.name()).collect::<Vec<_>>(),
+            ["xsph"]
+        );
+        // No body: no samples that move, no rigid side, nothing to exchange.
+        assert!(sim.bodies.is_none() && sim.coupling().is_none());
     }
 
     #[test]

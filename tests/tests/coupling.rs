@@ -564,3 +564,55 @@ fps = 20
         );
     }
 }
+
+/// Only what a scene calls for: without bodies the launcher starts the fluid
+/// process alone, and the fluid process keeps no rigid side.
+#[test]
+fn a_scene_without_bodies_starts_no_rigid_process() {
+    let dir = temp_dir("no-bodies");
+    let out = dir.join("out");
+    let mut child = Command::new(wcsph_bin())
+        .current_dir(root())
+        .args([
+            "run",
+            "--renderer",
+            "none",
+            "scenes/hydrostatic.toml",
+            "--quiet",
+        ])
+        .args(["--set", "spacing=0.02", "--set", "output.duration=60"])
+        .arg("--export")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    // frames.csv lists frame 1 once the run is under way.
+    while std::fs::read_to_string(out.join("frames.csv")).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let procs = children(child.id());
+    let roles: Vec<String> = procs.iter().map(|p| cmdline(*p)).collect();
+    // SAFETY: kill(2) on the launcher this test started: Ctrl-C stops the run cleanly.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+    let _ = child.wait();
+    assert!(
+        roles.iter().any(|c| c.contains("proc\0solver")),
+        "the fluid process runs: {roles:?}"
+    );
+    assert!(
+        !roles.iter().any(|c| c.contains("proc\0rigid")),
+        "no rigid process without bodies: {roles:?}"
+    );
+    assert!(
+        !out.join("bodies.csv").exists(),
+        "no bodies.csv without bodies"
+    );
+}

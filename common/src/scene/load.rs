@@ -88,6 +88,7 @@ pub fn parse_scene(text: &str, file: &Path, overrides: &[Override]) -> Result<Sc
             )
         })?;
     }
+    super::quality::apply(&mut table);
     let mut scene: Scene = serde_path_to_error::deserialize(toml::Value::Table(table))
         .map_err(|e| ctx.deserialize_error(&e, overrides))?;
     scene.base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();

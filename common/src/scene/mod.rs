@@ -9,12 +9,14 @@ pub mod files;
 pub mod formula;
 mod load;
 pub mod motion;
+pub mod quality;
 mod render;
 mod validate;
 
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{Override, load_scene, parse_scene};
 pub use motion::Motion;
+pub use quality::Quality;
 pub use render::RenderSettings;
 
 use serde::{Deserialize, Serialize};
@@ -32,6 +34,10 @@ pub struct Scene {
     /// Free text.
     #[serde(default)]
     pub description: String,
+    /// A preset from the accuracy study (docs/accuracy.md): it has scaled `spacing`
+    /// and filled the settings the scene left unset when the scene was read.
+    #[serde(default, skip_serializing)]
+    pub quality: Option<Quality>,
     /// Particle spacing, m: the edge of the cube one fluid particle fills.
     pub spacing: f64,
     /// The simulated region; no particle may leave it.
@@ -116,7 +122,7 @@ pub struct Physics {
     /// along the wall normals, as an artificial viscosity alpha c0 spacing
     /// (dimensionless alpha; 0 turns it off). The extrapolated pressure is not
     /// conservative and, undamped, feeds energy into the particles at walls
-    /// (a 2 m column boils within 0.3 s); 0.005 still grows slowly there, 0.01 holds.
+    /// (a 2 m column boils within 0.3 s); 0.01 still grows slowly there, 0.02 decays.
     pub boundary_damping: f64,
     /// How the density is computed: by summation (eq. 5) or by the continuity equation.
     pub density: DensityMethod,
