@@ -10,11 +10,11 @@ use wcsph_tests::{temp_dir, wcsph_bin};
 /// How much refinement may let a case's error grow (absolute), and why.
 fn tolerance(case: &str) -> f64 {
     match case {
-        // The front converges to a curve that runs ahead of Martin & Moyce's
-        // early (+7 to +10 % at T = 1.1) and behind late (-3.5 % at T = 2.8) at
-        // every spacing (docs/accuracy.md): the gap left is between this model of
-        // the narrow tank and the experiment, not discretisation, so refinement
-        // may leave the mean error where it is, within half a percentage point.
+        // The front is converged at these spacings (4.25, 4.58, 4.38 % at 0.01,
+        // 0.005, 0.0025 in docs/accuracy.md): the gap left is between this model
+        // of the narrow tank and the experiment, not discretisation, so
+        // refinement may leave the mean error where it is, within half a
+        // percentage point.
         "dam_break" => 0.005,
         // The pressure and the draft converge: refinement must lower them.
         _ => 0.0,
