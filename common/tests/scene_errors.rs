@@ -163,6 +163,21 @@ fn heightfields_need_exactly_one_source() {
 }
 
 #[test]
+fn an_unknown_quality_preset_names_the_presets() {
+    let e = error(&GOOD.replace("spacing = 0.01", "spacing = 0.01\nquality = \"fast\""));
+    assert_eq!(e.key, "quality");
+    assert_eq!(e.line.map(|l| l.0), Some(4));
+    assert!(
+        e.message
+            .contains("unknown choice `fast`; allowed: preview, production, validation"),
+        "{e}"
+    );
+    let o = Override::parse("quality=\"fast\"").unwrap();
+    let e = parse_scene(GOOD, Path::new("t.toml"), &[o]).unwrap_err();
+    assert_eq!(e.from_override.as_deref(), Some("quality=\"fast\""));
+}
+
+#[test]
 fn overrides_change_values_and_errors_name_them() {
     let o = |s: &str| Override::parse(s).unwrap();
     let s = parse_scene(

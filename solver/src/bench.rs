@@ -10,6 +10,7 @@ use common::scene::{
     Boundary, BoundaryPressure, Domain, Effects, FluidBlock, Output, Physics, Scene, Viscosity,
 };
 
+use crate::peak_rss::PeakRss;
 use crate::simulation::Simulation;
 
 /// The benchmark dam break with about `target` fluid particles.
@@ -70,8 +71,8 @@ pub struct BenchResult {
     pub wall: Duration,
     /// (phase, share of the wall time).
     pub shares: Vec<(String, f64)>,
-    /// Peak resident memory above the process's baseline, per fluid particle, bytes
-    /// (a lower bound when an earlier measurement left memory to reuse).
+    /// Peak resident memory above the RSS before the scene was built, per fluid
+    /// particle, bytes ([`PeakRss`]).
     pub peak_bytes_per_particle: Option<f64>,
     /// Heap held by the solver's arrays (fluid, boundary, grid, lists), per fluid particle.
     pub heap_bytes_per_particle: f64,
@@ -81,17 +82,6 @@ impl BenchResult {
     pub fn particle_steps_per_second(&self) -> f64 {
         self.fluid as f64 * self.steps as f64 / self.wall.as_secs_f64()
     }
-}
-
-fn proc_status_kib(key: &str) -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with(key))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
-/// Resets the kernel's peak-RSS mark to the current RSS (Linux).
-fn reset_peak_rss() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
 /// Runs `warmup` then `steps` steps of the dam break with `target` particles on `threads` threads.
@@ -109,8 +99,7 @@ pub fn measure(
     pool.install(|| {
         let mut scene = dam_break_scene(target);
         scene.physics.boundary_pressure = boundary_pressure;
-        let can_reset = reset_peak_rss();
-        let base = proc_status_kib("VmRSS:");
+        let rss = PeakRss::start();
         let mut sim = Simulation::new(&scene)?;
         for _ in 0..warmup {
             sim.step(f64::INFINITY).map_err(|b| b.to_string())?;
@@ -129,7 +118,7 @@ pub fn measure(
             sim.step(f64::INFINITY).map_err(|b| b.to_string())?;
         }
         let wall = start.elapsed();
-        let peak = proc_status_kib("VmHWM:");
+        let peak = rss.as_ref().and_then(PeakRss::rise_bytes);
         let w = wall.as_secs_f64();
         let t = &sim.times;
         // Effects fused into the pressure pass are timed with it.
@@ -143,10 +132,11 @@ pub fn measure(
             .chain(fused.iter().copied())
             .collect::<Vec<_>>()
             .join("+");
-        // Density includes the boundary pressure extrapolation when it is on.
+        // p includes the boundary pressure extrapolation when it is on.
         let mut shares = vec![
-            ("neighbours".to_string(), t.neighbours.as_secs_f64() / w),
-            ("density".to_string(), t.density.as_secs_f64() / w),
+            // The density summation rides along the neighbour search.
+            ("search+rho".to_string(), t.neighbours.as_secs_f64() / w),
+            ("p".to_string(), t.density.as_secs_f64() / w),
             (forces, t.forces.as_secs_f64() / w),
         ];
         for (name, d, _) in t.effects.iter().filter(|(n, _, _)| !fused.contains(n)) {
@@ -154,10 +144,7 @@ pub fn measure(
         }
         shares.push(("integrate".to_string(), t.integrate.as_secs_f64() / w));
         let n = sim.fluid.len();
-        let peak_bytes_per_particle = match (can_reset, base, peak) {
-            (true, Some(b), Some(p)) => Some((p - b) * 1024.0 / n as f64),
-            _ => None,
-        };
+        let peak_bytes_per_particle = peak.map(|p| p / n as f64);
         Ok(BenchResult {
             fluid: n,
             boundary: sim.boundary.len(),
@@ -195,16 +182,15 @@ pub fn run(
         "peak B/p"
     );
     let mut per_step = Vec::new();
-    // Only the process's first measurement sees its peak RSS rise: later ones
-    // reuse memory the allocator kept from earlier ones.
-    let mut first_peak = None;
     for &size in sizes {
         for &th in threads {
             let mut best: Option<BenchResult> = None;
+            // The highest peak of the repeats (the fastest run's may be lower).
+            let mut peak: Option<f64> = None;
             for _ in 0..repeat.max(1) {
                 let r = measure(size, th, 20, steps, boundary_pressure)?;
-                if per_step.is_empty() && best.is_none() {
-                    first_peak = Some(r.peak_bytes_per_particle);
+                if let Some(p) = r.peak_bytes_per_particle {
+                    peak = Some(peak.map_or(p, |q| q.max(p)));
                 }
                 if best.as_ref().is_none_or(|b| r.wall < b.wall) {
                     best = Some(r);
@@ -227,11 +213,7 @@ pub fn run(
                 ns,
                 shares,
                 r.heap_bytes_per_particle,
-                match (per_step.is_empty(), first_peak) {
-                    (true, Some(Some(b))) => format!("{b:.0}"),
-                    (true, _) => "n/a".to_string(),
-                    (false, _) => "-".to_string(),
-                }
+                peak.map_or("n/a".to_string(), |b| format!("{b:.0}"))
             );
             per_step.push((r.fluid, th, ns));
         }
@@ -240,7 +222,7 @@ pub fn run(
         "heap B/p: bytes the solver's arrays hold per fluid particle (boundary, grids and lists included);"
     );
     println!(
-        "peak B/p: rise of peak RSS per fluid particle, first row only (run one size per process for others)"
+        "peak B/p: rise of the process's peak RSS over the run, per fluid particle (freed memory returned first)"
     );
     for &th in threads {
         let runs: Vec<_> = per_step.iter().filter(|r| r.1 == th).collect();

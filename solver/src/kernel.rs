@@ -90,6 +90,67 @@ impl Kernel {
         x_ij * (self.dw_dr(r) / r)
     }
 
+    /// W at four squared distances at once (SSE2, part of every x86_64 target):
+    /// the branch-free forms of [`Kernel::w`] with q clamped to the support, so a
+    /// lane at or beyond the support radius gives 0 and a lane at 0 gives W(0).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn w_sq4(&self, d2: std::arch::x86_64::__m128) -> std::arch::x86_64::__m128 {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE and SSE2 intrinsics on values only (no pointers).
+        unsafe {
+            let q = _mm_mul_ps(_mm_sqrt_ps(d2), _mm_set1_ps(self.inv_h));
+            let t = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(1.0), q), _mm_setzero_ps());
+            let t2 = _mm_mul_ps(t, t);
+            let w = match self.kind {
+                KernelKind::CubicSpline => {
+                    let u = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(0.5), q), _mm_setzero_ps());
+                    let u3 = _mm_mul_ps(_mm_mul_ps(u, u), u);
+                    _mm_sub_ps(
+                        _mm_mul_ps(_mm_set1_ps(2.0), _mm_mul_ps(t2, t)),
+                        _mm_mul_ps(_mm_set1_ps(8.0), u3),
+                    )
+                }
+                KernelKind::WendlandC2 => _mm_mul_ps(
+                    _mm_mul_ps(t2, t2),
+                    _mm_add_ps(_mm_set1_ps(1.0), _mm_mul_ps(_mm_set1_ps(4.0), q)),
+                ),
+            };
+            _mm_mul_ps(w, _mm_set1_ps(self.sigma))
+        }
+    }
+
+    /// dW/dr / r at four squared distances at once, the factor of x_ij in
+    /// grad W_ij ([`Kernel::grad_w`]): 0 at and beyond the support radius, and 0 for
+    /// coincident points (as `grad_w`).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn grad_factor_sq4(&self, d2: std::arch::x86_64::__m128) -> std::arch::x86_64::__m128 {
+        use std::arch::x86_64::*;
+        let tiny = 1e-12 * self.support_radius;
+        // SAFETY: SSE and SSE2 intrinsics on values only (no pointers).
+        unsafe {
+            let r = _mm_sqrt_ps(d2);
+            let q = _mm_mul_ps(r, _mm_set1_ps(self.inv_h));
+            let t = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(1.0), q), _mm_setzero_ps());
+            let dw = match self.kind {
+                KernelKind::CubicSpline => {
+                    let u = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(0.5), q), _mm_setzero_ps());
+                    _mm_sub_ps(
+                        _mm_mul_ps(_mm_set1_ps(24.0), _mm_mul_ps(u, u)),
+                        _mm_mul_ps(_mm_set1_ps(6.0), _mm_mul_ps(t, t)),
+                    )
+                }
+                KernelKind::WendlandC2 => _mm_mul_ps(
+                    _mm_mul_ps(_mm_set1_ps(-20.0), q),
+                    _mm_mul_ps(_mm_mul_ps(t, t), t),
+                ),
+            };
+            let f = _mm_div_ps(_mm_mul_ps(dw, _mm_set1_ps(self.sigma * self.inv_h)), r);
+            _mm_and_ps(f, _mm_cmpgt_ps(r, _mm_set1_ps(tiny)))
+        }
+    }
+
     /// Squared support radius, for neighbour tests.
     #[inline(always)]
     pub fn support_radius2(&self) -> f32 {
@@ -118,6 +179,49 @@ mod tests {
             }
         }
         sum * d * d * d
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn four_lane_kernels_match_the_scalar_ones() {
+        use std::arch::x86_64::*;
+        let lanes = |v| {
+            let mut l = [0.0f32; 4];
+            // SAFETY: stores four floats into an array of four.
+            unsafe { _mm_storeu_ps(l.as_mut_ptr(), v) };
+            l
+        };
+        for kind in KINDS {
+            let h = 0.04;
+            let k = Kernel::new(kind, h);
+            // 0, inside both branches of the cubic, at and beyond the support.
+            for r in [
+                [0.0, 0.1, 0.3, 0.49],
+                [0.5, 0.7, 0.99, 1.0],
+                [1.2, 0.05, 0.6, 2.0],
+            ] {
+                let r = r.map(|q| q * h);
+                let d2 = r.map(|r| r * r);
+                // SAFETY: loads four floats from an array of four.
+                let v = unsafe { _mm_loadu_ps(d2.as_ptr()) };
+                let (w, f) = (lanes(k.w_sq4(v)), lanes(k.grad_factor_sq4(v)));
+                for t in 0..4 {
+                    let g = k.grad_w(Vec3::new(r[t], 0.0, 0.0), r[t]).x;
+                    let scale = k.w(0.0);
+                    assert!(
+                        (w[t] - k.w(r[t])).abs() <= 1e-6 * scale,
+                        "{kind:?} W at {}",
+                        r[t]
+                    );
+                    assert!(
+                        (f[t] * r[t] - g).abs() <= 1e-5 * k.dw_dr(0.5 * h).abs(),
+                        "{kind:?} grad at {}: {} against {g}",
+                        r[t],
+                        f[t] * r[t]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

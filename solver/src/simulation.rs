@@ -29,9 +29,10 @@ use crate::effects::{
     Effect, PairTerm, Stage, StepView, ViscosityTerm, density_diffusion_for, effects_for,
 };
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
+use crate::fluid_pairs::{PairInputs, pair_sums};
 use crate::grid::{Grid, permute};
 use crate::kernel::Kernel;
-use crate::neighbours::{BLOCK, NeighbourLists};
+use crate::neighbours::{BLOCK, DensitySum, NeighbourLists};
 use crate::stats::RunStats;
 use crate::timestep::{DtInputs, DtLimit, choose_dt};
 
@@ -108,8 +109,11 @@ impl Params {
 /// Wall time spent in each phase of the step.
 #[derive(Debug, Clone, Default)]
 pub struct PhaseTimes {
+    /// Grid sort, reordering, neighbour lists, and the density summation with them.
     pub neighbours: Duration,
+    /// Pressures (eq. 6), or the continuity equation, and the boundary's pressure.
     pub density: Duration,
+    /// Pressure accelerations and the effects fused into their pass.
     pub forces: Duration,
     /// One entry per effect, in the order they run.
     pub effects: Vec<(&'static str, Duration, u64)>,
@@ -188,7 +192,6 @@ pub struct Simulation {
     grid: Grid,
     cell: Vec<u32>,
     perm: Vec<u32>,
-    scratch: Vec<Vec3>,
     /// For reordering the densities (only with the continuity equation).
     scalar_scratch: Vec<f32>,
     /// Per block, per boundary object: force of the fluid on that object and its
@@ -297,7 +300,6 @@ impl Simulation {
             grid,
             cell: Vec::with_capacity(n + extra),
             perm: Vec::with_capacity(n + extra),
-            scratch: Vec::with_capacity(n + extra),
             scalar_scratch: if continuity {
                 Vec::with_capacity(n + extra)
             } else {
@@ -430,6 +432,7 @@ impl Simulation {
                     100.0 * density_error_max,
                     100.0 * BLOW_UP_COMPRESSION
                 ),
+                false,
             )));
         }
         if self.params.extrapolate_boundary_pressure {
@@ -442,9 +445,11 @@ impl Simulation {
         let t4 = Instant::now();
         let (v_max, a_max, worst) = self.extremes();
         if !(v_max.is_finite() && a_max.is_finite()) {
-            return Err(StepError::BlowUp(
-                self.blow_up(worst, "non-finite velocity or acceleration"),
-            ));
+            return Err(StepError::BlowUp(self.blow_up(
+                worst,
+                "non-finite velocity or acceleration",
+                true,
+            )));
         }
         let (mut dt, mut limit) = choose_dt(&DtInputs {
             h: self.params.spacing,
@@ -538,29 +543,38 @@ impl Simulation {
             .map_err(StepError::Motion)
     }
 
-    /// Step 1: counting sort into the grid, reorder the particle arrays along the
-    /// Morton curve, rebuild the neighbour lists.
     /// Sizes the sort buffers to the particle count (within their reserved capacity).
     fn fit_sort_buffers(&mut self) {
         let n = self.fluid.len();
         self.cell.resize(n, 0);
         self.perm.resize(n, 0);
-        self.scratch.resize(n, Vec3::ZERO);
         if self.params.continuity {
             self.scalar_scratch.resize(n, 0.0);
         }
     }
 
+    /// Step 1: counting sort into the grid, reorder the particle arrays along the
+    /// Morton curve, rebuild the neighbour lists (and sum the densities, step 2).
     fn update_neighbourhood(&mut self) {
         self.grid
             .sort(&self.fluid.x, &mut self.cell, &mut self.perm);
-        permute(&mut self.fluid.x, &mut self.scratch, &self.perm);
-        permute(&mut self.fluid.v, &mut self.scratch, &self.perm);
+        // The accelerations are dead until the pressure pass writes every one of
+        // them: their array is the reordering's scratch (one array less to hold).
+        let f = &mut self.fluid;
+        permute(&mut f.x, &mut f.a, &self.perm);
+        permute(&mut f.v, &mut f.a, &self.perm);
         if self.params.continuity {
             // Integrated, not recomputed: the densities travel with their particles.
             permute(&mut self.fluid.rho, &mut self.scalar_scratch, &self.perm);
         }
         let b = &self.boundary;
+        // Summation (eq. 5) rides along the search, which has the distances at hand.
+        let density = (!self.params.continuity).then(|| DensitySum {
+            kernel: &self.kernel,
+            mass: self.fluid.mass,
+            psi: &b.psi,
+            rho: &mut self.fluid.rho,
+        });
         self.neighbours.build(
             &self.fluid.x,
             &self.grid,
@@ -568,6 +582,7 @@ impl Simulation {
             &b.grid,
             b.body_grid.as_ref().map(|g| (g, b.n_static as u32)),
             self.kernel.support_radius,
+            density,
         );
     }
 
@@ -595,33 +610,19 @@ impl Simulation {
         errors
     }
 
-    /// Step 2 (summation): rho_i = sum_j m_j W_ij + sum_b psi_b W_ib (eq. 5 with Akinci 2012, eq. 4),
-    /// then p_i from eq. (6). Returns the mean and max compression.
+    /// Step 2 (summation): the densities rho_i = sum_j m_j W_ij + sum_b psi_b W_ib
+    /// (eq. 5 with Akinci 2012, eq. 4) were summed with the neighbour search; here
+    /// p_i from eq. (6). Returns the mean and max compression.
     fn compute_density_pressure(&mut self) -> (f32, f32) {
         let f = &mut self.fluid;
-        let (x, m) = (&f.x, f.mass);
-        let (xb, psi) = (&self.boundary.x, &self.boundary.psi);
-        let (kernel, params, nb) = (&self.kernel, &self.params, &self.neighbours);
-        let w0 = kernel.w(0.0);
+        let params = &self.params;
         let (sum, max) = f
             .rho
-            .par_chunks_mut(BLOCK)
+            .par_chunks(BLOCK)
             .zip(f.p_over_rho2.par_chunks_mut(BLOCK))
-            .enumerate()
-            .map(|(blk, (rho_blk, dp_blk))| {
-                let base = blk * BLOCK;
+            .map(|(rho_blk, dp_blk)| {
                 let (mut sum, mut max) = (0.0f64, 0.0f32);
-                for (k, (rho_i, dp_i)) in rho_blk.iter_mut().zip(dp_blk.iter_mut()).enumerate() {
-                    let i = base + k;
-                    let xi = x[i];
-                    let mut rho = m * w0;
-                    for &j in nb.fluid(i) {
-                        rho += m * kernel.w((xi - x[j as usize]).length());
-                    }
-                    for &b in nb.boundary(i) {
-                        rho += psi[b as usize] * kernel.w((xi - xb[b as usize]).length());
-                    }
-                    *rho_i = rho;
+                for (&rho, dp_i) in rho_blk.iter().zip(dp_blk.iter_mut()) {
                     *dp_i = params.pressure(rho) / (rho * rho);
                     let err = ((rho - params.rho0) / params.rho0).max(0.0);
                     sum += err as f64;
@@ -720,6 +721,15 @@ impl Simulation {
             0.0
         };
         let eps_d = 0.01 * kernel.support_radius2();
+        let pairs = PairInputs {
+            x,
+            v,
+            rho,
+            dp,
+            mass: m,
+            kernel,
+            eps_h2: visc.eps_h2,
+        };
         f.a.par_chunks_mut(BLOCK)
             .zip(self.reaction_scratch.par_chunks_mut(objects))
             .enumerate()
@@ -730,34 +740,18 @@ impl Simulation {
                     let i = base + k;
                     let (xi, vi) = (x[i], v[i]);
                     let dpi = dp[i];
-                    let mut acc = Vec3::ZERO;
-                    let mut lap = Vec3::ZERO;
                     // Near a wall with damping: the Shepard mean of the fluid's velocity
                     // around i, which the damping measures i's motion against.
                     let near_wall = damping > 0.0 && !nb.boundary(i).is_empty();
-                    let (mut sw, mut sv) = if near_wall {
+                    let sums = pair_sums::<VISCOSITY>(&pairs, i, nb.fluid(i), near_wall);
+                    let mut acc = sums.acc;
+                    let lap = sums.lap;
+                    let (sw, sv) = if near_wall {
                         let w0 = kernel.w(0.0) / rho[i];
-                        (w0, vi * w0)
+                        (sums.sw + w0, sums.sv + vi * w0)
                     } else {
                         (0.0, Vec3::ZERO)
                     };
-                    for &j in nb.fluid(i) {
-                        let j = j as usize;
-                        let x_ij = xi - x[j];
-                        let r2 = x_ij.length_squared();
-                        let r = r2.sqrt();
-                        let grad = kernel.grad_w(x_ij, r);
-                        acc -= grad * (m * (dpi + dp[j]));
-                        if near_wall {
-                            let w = kernel.w(r) / rho[j];
-                            sw += w;
-                            sv += v[j] * w;
-                        }
-                        if VISCOSITY {
-                            lap +=
-                                grad * (m * (vi - v[j]).dot(x_ij) / (rho[j] * (r2 + visc.eps_h2)));
-                        }
-                    }
                     let v_mean = if near_wall { sv / sw } else { Vec3::ZERO };
                     let mut lap_b = Vec3::ZERO;
                     if dpi != 0.0 || extrapolated || (VISCOSITY && visc.boundary > 0.0) {
@@ -965,7 +959,9 @@ impl Simulation {
             .sum()
     }
 
-    fn blow_up(&self, particle: usize, what: &str) -> BlowUp {
+    /// The diagnostic of a blow-up at `particle`; `a` is known only once the
+    /// pressure pass ran (before, its array holds the reordering's scratch).
+    fn blow_up(&self, particle: usize, what: &str, a_known: bool) -> BlowUp {
         let f = &self.fluid;
         let neighbours: Vec<usize> = self
             .neighbours
@@ -979,10 +975,14 @@ impl Simulation {
             t: self.t,
             particle,
             message: format!(
-                "{what}: x = {:?}, v = {:?}, a = {:?}, rho = {}, p = {}, {} fluid neighbours (first: {neighbours:?})",
+                "{what}: x = {:?}, v = {:?}, a = {}, rho = {}, p = {}, {} fluid neighbours (first: {neighbours:?})",
                 f.x[particle],
                 f.v[particle],
-                f.a[particle],
+                if a_known {
+                    format!("{:?}", f.a[particle])
+                } else {
+                    "(not yet computed)".to_string()
+                },
                 f.rho[particle],
                 self.params.pressure(f.rho[particle]),
                 self.neighbours.fluid(particle).len()
@@ -1017,7 +1017,6 @@ impl Simulation {
         self.fluid.heap_bytes()
             + self.neighbours.heap_bytes()
             + 4 * (self.cell.capacity() + self.perm.capacity())
-            + 12 * self.scratch.capacity()
             // boundary samples: x, n (12 each), psi (4), object (2)
             + 30 * self.boundary.x.capacity()
             // two grids (fluid, boundary): a shared rank and a cell start each per cell

@@ -6,6 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use common::scene::{Override, Scene, parse_scene};
+use solver::peak_rss::PeakRss;
 use solver::simulation::Simulation;
 
 /// Martin & Moyce (1952), n^2 = 2: (T, Z) with T = t sqrt(2 g / a), Z = x_front / a
@@ -41,6 +42,9 @@ pub struct Measured {
     pub simulated: f64,
     /// Heap held by the solver's arrays at the end (they only grow), bytes.
     pub heap_bytes: usize,
+    /// Rise of the process's peak RSS over the run (scene set-up included),
+    /// bytes; `None` where the kernel does not report it.
+    pub peak_rss_bytes: Option<f64>,
 }
 
 impl Case {
@@ -141,6 +145,7 @@ impl Case {
 
     /// Runs the scene to its end and measures it.
     pub fn run(self, scene: &Scene) -> Result<Measured, String> {
+        let rss = PeakRss::start();
         let mut sim = Simulation::new(scene)?;
         let mass0 = sim.fluid.mass as f64 * sim.fluid.len() as f64;
         let fluid = sim.fluid.len();
@@ -193,6 +198,7 @@ impl Case {
             wall,
             simulated: sim.t,
             heap_bytes: sim.heap_bytes(),
+            peak_rss_bytes: rss.as_ref().and_then(PeakRss::rise_bytes),
         })
     }
 }

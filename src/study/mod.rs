@@ -6,7 +6,7 @@
 //! time around the defaults: speed-of-sound factor, CFL factor, kernel, viscosity,
 //! boundary pressure, its damping, and the density (summation, continuity,
 //! continuity with density diffusion). Every run records its errors and its cost
-//! (wall time per simulated second, particle-steps, the solver's memory); the
+//! (wall time per simulated second, particle-steps, the solver's arrays and the peak RSS); the
 //! report ([`report`]) has the tables, the orders of convergence, error-cost plots
 //! with their Pareto fronts ([`plot`]) and the raw CSV. Then the cost of each
 //! effect per step ([`effects`]).

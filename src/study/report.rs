@@ -11,13 +11,13 @@ use super::plot::Plot;
 
 pub fn write_csv(path: &Path, outcomes: &[Outcome]) -> Result<(), String> {
     let mut csv = String::from(
-        "case,axis,value,spacing,fluid,steps,particle_steps,wall_s,simulated_s,wall_per_simulated_s,memory_mb,error,density_mean,density_max,mass_error,set\n",
+        "case,axis,value,spacing,fluid,steps,particle_steps,wall_s,simulated_s,wall_per_simulated_s,arrays_mb,peak_rss_mb,error,density_mean,density_max,mass_error,set\n",
     );
     for o in outcomes {
         let m = &o.measured;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{:.3},{:.4},{:.3},{:.2},{:.6},{:.6},{:.6},{:.3e},\"{}\"",
+            "{},{},{},{},{},{},{},{:.3},{:.4},{:.3},{:.2},{},{:.6},{:.6},{:.6},{:.3e},\"{}\"",
             o.job.case.name(),
             o.job.axis,
             o.job.value,
@@ -29,6 +29,8 @@ pub fn write_csv(path: &Path, outcomes: &[Outcome]) -> Result<(), String> {
             m.simulated,
             o.cost(),
             m.heap_bytes as f64 / 1e6,
+            m.peak_rss_bytes
+                .map_or(String::new(), |b| format!("{:.2}", b / 1e6)),
             m.error,
             m.density_mean,
             m.density_max,
@@ -102,8 +104,10 @@ pub fn markdown(
         "Written by `{command}` ({} runs, {threads} threads, {}; wcsph {}). \
          Raw results: [accuracy/results.csv](accuracy/results.csv), \
          [accuracy/effects.csv](accuracy/effects.csv). Cost is wall time per \
-         simulated second on this machine; memory is what the solver's arrays hold \
-         (fluid, boundary, grids, neighbour lists) at the end of the run.\n",
+         simulated second on this machine; arrays is what the solver's arrays hold \
+         (fluid, boundary, grids, neighbour lists) at the end of the run, peak RSS the \
+         rise of the process's peak resident memory over the run, scene set-up \
+         included (memory freed by earlier runs is returned to the kernel first).\n",
         outcomes.len(),
         machine(),
         env!("CARGO_PKG_VERSION")
@@ -146,15 +150,15 @@ pub fn markdown(
         let _ = writeln!(md, "`{}`: {}\n", case.name(), case.error_name());
         let _ = writeln!(
             md,
-            "| spacing, m | fluid particles | steps | error | order | mean compression | max compression | wall s per simulated s | memory, MB |"
+            "| spacing, m | fluid particles | steps | error | order | mean compression | max compression | wall s per simulated s | arrays, MB | peak RSS, MB |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
         let errors: Vec<f64> = runs.iter().map(|o| o.measured.error).collect();
         for (o, order) in runs.iter().zip(orders(&errors)) {
             let m = &o.measured;
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {} |",
                 o.job.spacing,
                 m.fluid,
                 m.steps,
@@ -163,7 +167,8 @@ pub fn markdown(
                 pct(m.density_mean),
                 pct(m.density_max),
                 o.cost(),
-                m.heap_bytes as f64 / 1e6
+                m.heap_bytes as f64 / 1e6,
+                rss_mb(m)
             );
         }
         let _ = writeln!(md);
@@ -288,6 +293,12 @@ pub fn markdown(
     md
 }
 
+/// The run's peak RSS rise in MB, or "n/a".
+fn rss_mb(m: &super::cases::Measured) -> String {
+    m.peak_rss_bytes
+        .map_or("n/a".to_string(), |b| format!("{:.1}", b / 1e6))
+}
+
 fn presets(md: &mut String, outcomes: &[Outcome]) {
     let _ = writeln!(md, "## Presets\n");
     let _ = writeln!(
@@ -332,20 +343,21 @@ fn presets(md: &mut String, outcomes: &[Outcome]) {
         let _ = writeln!(md, "`{}`: {}\n", case.name(), case.error_name());
         let _ = writeln!(
             md,
-            "| preset | spacing, m | fluid particles | error | max compression | wall s per simulated s | cost vs production |"
+            "| preset | spacing, m | fluid particles | error | max compression | wall s per simulated s | cost vs production | peak RSS, MB |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
         for o in &rows {
             let _ = writeln!(
                 md,
-                "| `{}` | {} | {} | {} | {} | {:.1} | {:.2}x |",
+                "| `{}` | {} | {} | {} | {} | {:.1} | {:.2}x | {} |",
                 o.job.value,
                 o.job.spacing,
                 o.measured.fluid,
                 pct(o.measured.error),
                 pct(o.measured.density_max),
                 o.cost(),
-                o.cost() / production.cost()
+                o.cost() / production.cost(),
+                rss_mb(&o.measured)
             );
         }
         let _ = writeln!(md);

@@ -10,17 +10,79 @@ const TOLERANCE: f64 = 0.05;
 /// Tank footprint edge, m (scenes/hydrostatic.toml).
 const TANK: f64 = 0.2;
 
+/// The pressures are averaged over the frames from this time on: the settled
+/// tank still rings acoustically (a period of 4 H / c0 = 0.04 s), and one frame of
+/// 25 interior particles per layer reads that ringing as a few per cent.
+const SETTLED: f64 = 1.5;
+
+/// Sums over the frames of the settled run.
+#[derive(Default)]
+struct Sums {
+    /// Per layer: pressure, height, count.
+    layers: Vec<(f64, f64, usize)>,
+    /// Along the side walls: pressure and hydrostatic pressure.
+    wall: (f64, f64, usize),
+    top: f64,
+    frames: usize,
+}
+
 #[test]
 fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
     let scene = scene("hydrostatic", &["spacing=0.02", "output.duration=2.0"]);
     let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
     let n0 = sim.fluid.len();
-    run_frames(&mut sim, 10.0, scene.output.duration, |_| {});
-    assert_eq!(sim.fluid.len(), n0, "particle count is conserved");
-
     let rho0 = scene.physics.rest_density;
     let g = 9.81;
     let dx = scene.spacing;
+    // Interior: more than one support radius (two spacings, plus half a spacing
+    // for the particle) from the side walls, and whole layers at least two
+    // spacings above the floor and below the free surface, where the kernel is
+    // cut off. Along the walls the particles' pressures are checked as a whole:
+    // with the default extrapolated boundary pressure they match too (measured
+    // +0.5 %; Akinci's single-factor term reads +25 to +33 % there, docs/validation.md).
+    let wall_gap = 2.5 * dx;
+    let mut sums = Sums::default();
+    run_frames(&mut sim, 20.0, scene.output.duration, |sim| {
+        if sim.t < SETTLED - 1e-9 {
+            return;
+        }
+        // Free surface: the top of the highest layer of particles.
+        let top = sim
+            .fluid
+            .x
+            .iter()
+            .map(|x| x.y as f64)
+            .fold(f64::MIN, f64::max)
+            + 0.5 * dx;
+        if sums.layers.is_empty() {
+            sums.layers = vec![(0.0, 0.0, 0); (top / dx).round() as usize];
+        }
+        sums.top += top;
+        sums.frames += 1;
+        let layers = sums.layers.len();
+        for (i, x) in sim.fluid.x.iter().enumerate() {
+            let (y, px, pz) = (x.y as f64, x.x as f64, x.z as f64);
+            let p = sim.params.pressure(sim.fluid.rho[i]) as f64;
+            let from_wall = px.min(TANK - px).min(pz).min(TANK - pz);
+            if from_wall <= wall_gap {
+                if y > 2.0 * dx && y < top - 2.0 * dx {
+                    sums.wall.0 += p;
+                    sums.wall.1 += rho0 * g * (top - y);
+                    sums.wall.2 += 1;
+                }
+            } else {
+                let layer = (y / dx).floor() as usize;
+                if (2..layers.saturating_sub(2)).contains(&layer) {
+                    let s = &mut sums.layers[layer];
+                    s.0 += p;
+                    s.1 += y;
+                    s.2 += 1;
+                }
+            }
+        }
+    });
+    assert_eq!(sim.fluid.len(), n0, "particle count is conserved");
+
     let volume = 0.2 * 0.2 * 0.2;
     let h0 = 0.2;
     let ke = sim.kinetic_energy();
@@ -31,52 +93,24 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
         1e-4 * scale
     );
 
-    // Free surface: the top of the highest layer of particles.
-    let ys: Vec<f64> = sim.fluid.x.iter().map(|x| x.y as f64).collect();
-    let top = ys.iter().cloned().fold(f64::MIN, f64::max) + 0.5 * dx;
-    let layers = (top / dx).round() as usize;
-    let mut checked = 0;
-    // Interior: more than one support radius (two spacings, plus half a spacing
-    // for the particle) from the side walls, and whole layers at least two
-    // spacings above the floor and below the free surface, where the kernel is
-    // cut off. Along the walls the particles' pressures are checked as a whole:
-    // with the default extrapolated boundary pressure they match too (measured
-    // +0.5 %; Akinci's single-factor term reads +25 to +33 % there, docs/validation.md).
-    let wall_gap = 2.5 * dx;
-    let (mut wall_sum, mut wall_ref, mut wall_n) = (0.0, 0.0, 0);
-    for (i, x) in sim.fluid.x.iter().enumerate() {
-        let (px, pz) = (x.x as f64, x.z as f64);
-        if px.min(TANK - px).min(pz).min(TANK - pz) <= wall_gap
-            && x.y as f64 > 2.0 * dx
-            && (x.y as f64) < top - 2.0 * dx
-        {
-            wall_sum += sim.params.pressure(sim.fluid.rho[i]) as f64;
-            wall_ref += rho0 * g * (top - x.y as f64);
-            wall_n += 1;
-        }
-    }
-    let wall_err = wall_sum / wall_ref - 1.0;
+    let top = sums.top / sums.frames as f64;
+    let wall_err = sums.wall.0 / sums.wall.1 - 1.0;
     println!(
-        "along the side walls: mean pressure {:+.1} % from hydrostatic over {wall_n} particles",
-        100.0 * wall_err
+        "{} frames from t = {SETTLED} s; along the side walls: mean pressure {:+.1} % from hydrostatic over {} particle-frames",
+        sums.frames,
+        100.0 * wall_err,
+        sums.wall.2
     );
+    assert!(sums.frames >= 10, "only {} settled frames", sums.frames);
     assert!(
         wall_err.abs() < TOLERANCE,
         "along the side walls the pressure is {:+.1} % from hydrostatic",
         100.0 * wall_err
     );
+    let layers = sums.layers.len();
+    let mut checked = 0;
     for layer in 2..layers.saturating_sub(2) {
-        let (lo, hi) = (layer as f64 * dx, (layer + 1) as f64 * dx);
-        let (mut sum, mut y_sum, mut count) = (0.0, 0.0, 0);
-        for (i, x) in sim.fluid.x.iter().enumerate() {
-            let (y, px, pz) = (x.y as f64, x.x as f64, x.z as f64);
-            let away_from_walls = px.min(TANK - px).min(pz).min(TANK - pz) > wall_gap;
-            if y >= lo && y < hi && away_from_walls {
-                sum += sim.params.pressure(sim.fluid.rho[i]) as f64;
-                y_sum += y;
-                count += 1;
-            }
-        }
+        let (sum, y_sum, count) = sums.layers[layer];
         assert!(count > 0, "layer {layer} is empty");
         let p = sum / count as f64;
         let y = y_sum / count as f64;
