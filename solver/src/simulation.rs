@@ -339,17 +339,8 @@ impl Simulation {
         let Some(bodies) = self.bodies.as_mut() else {
             return Ok(());
         };
-        let hello = ForcesHeader {
-            step: self.step,
-            t: self.t,
-            dt: 0.0,
-            count: bodies.len() as u64,
-            flags: 0,
-        };
-        link.send(hello, &self.body_forces)
-            .map_err(StepError::Coupling)?;
-        link.receive(self.step, &mut self.states)
-            .map_err(StepError::Coupling)?;
+        let at = (self.step, self.t);
+        still_exchange(link.as_mut(), at, &self.body_forces, &mut self.states, 0)?;
         bodies
             .place(self.t, &self.states, &mut self.boundary)
             .map_err(StepError::Motion)?;
@@ -367,17 +358,15 @@ impl Simulation {
         if bodies.is_empty() {
             return Ok(());
         }
-        let request = ForcesHeader {
-            step: self.step,
-            t: self.t,
-            dt: 0.0,
-            count: bodies.len() as u64,
-            flags: common::messages::FORCES_SNAPSHOT,
-        };
-        link.send(request, &self.body_forces)
-            .map_err(StepError::Coupling)?;
-        link.receive(self.step, &mut self.states)
-            .map_err(StepError::Coupling)
+        let at = (self.step, self.t);
+        let snapshot = common::messages::FORCES_SNAPSHOT;
+        still_exchange(
+            link.as_mut(),
+            at,
+            &self.body_forces,
+            &mut self.states,
+            snapshot,
+        )
     }
 
     /// The time step the last step took (0 before the first), s.
@@ -1025,6 +1014,27 @@ impl Simulation {
             + 4 * self.boundary_dp.capacity()
             + 4 * self.scalar_scratch.capacity()
     }
+}
+
+/// An exchange that moves no body (dt = 0) at `at` = (step, t): the forces go
+/// out with `flags` (0: the poses of the current step, as on attaching;
+/// `FORCES_SNAPSHOT`: write the rigid world first) and the poses come back.
+fn still_exchange(
+    link: &mut dyn RigidLink,
+    at: (u64, f64),
+    forces: &[BodyForce],
+    states: &mut Vec<BodyState>,
+    flags: u64,
+) -> Result<(), StepError> {
+    let header = ForcesHeader {
+        step: at.0,
+        t: at.1,
+        dt: 0.0,
+        count: forces.len() as u64,
+        flags,
+    };
+    link.send(header, forces).map_err(StepError::Coupling)?;
+    link.receive(at.0, states).map_err(StepError::Coupling)
 }
 
 #[cfg(test)]
