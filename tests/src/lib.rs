@@ -44,6 +44,18 @@ pub fn run_frames(sim: &mut Simulation, fps: f64, until: f64, mut frame: impl Fn
     }
 }
 
+/// The free surface of a settled tank: the top of its highest layer of
+/// particles (half a spacing above the highest centre), m.
+pub fn free_surface(sim: &Simulation, dx: f64) -> f64 {
+    let highest = sim
+        .fluid
+        .x
+        .iter()
+        .map(|x| x.y as f64)
+        .fold(f64::MIN, f64::max);
+    highest + 0.5 * dx
+}
+
 /// The `wcsph` binary of the same profile as this test (built by `cargo build`).
 pub fn wcsph_bin() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");

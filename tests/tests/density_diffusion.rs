@@ -9,7 +9,7 @@
 //! 3 % of rho0 g H here) is no noise and would otherwise dominate the figure.
 
 use solver::simulation::Simulation;
-use wcsph_tests::{run_frames, scene};
+use wcsph_tests::{free_surface, run_frames, scene};
 
 /// Tank footprint edge and water depth, m (scenes/hydrostatic.toml).
 const TANK: f64 = 0.2;
@@ -26,13 +26,7 @@ struct Layers {
 fn layers(sim: &Simulation, dx: f64) -> Layers {
     let rho0 = sim.params.rho0 as f64;
     let g = 9.81;
-    let top = sim
-        .fluid
-        .x
-        .iter()
-        .map(|x| x.y as f64)
-        .fold(f64::MIN, f64::max)
-        + 0.5 * dx;
+    let top = free_surface(sim, dx);
     let wall_gap = 2.5 * dx;
     let (mut noise, mut worst, mut checked) = (0.0, 0.0f64, 0);
     for layer in 2..((top / dx).round() as usize).saturating_sub(2) {

@@ -2,7 +2,7 @@
 //! matches rho0 g (H - y) within 5 % in the interior, and the kinetic energy has
 //! decayed below 1e-4 of rho0 g H V.
 
-use wcsph_tests::{run_frames, scene};
+use wcsph_tests::{free_surface, run_frames, scene};
 
 /// Interior layers must match rho0 g (H - y) within this.
 const TOLERANCE: f64 = 0.05;
@@ -46,14 +46,7 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
         if sim.t < SETTLED - 1e-9 {
             return;
         }
-        // Free surface: the top of the highest layer of particles.
-        let top = sim
-            .fluid
-            .x
-            .iter()
-            .map(|x| x.y as f64)
-            .fold(f64::MIN, f64::max)
-            + 0.5 * dx;
+        let top = free_surface(sim, dx);
         if sums.layers.is_empty() {
             sums.layers = vec![(0.0, 0.0, 0); (top / dx).round() as usize];
         }
