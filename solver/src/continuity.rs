@@ -82,7 +82,7 @@ fn rate<const DIFFUSION: bool>(
                 let (xi, vi, rho_i) = (x[i], v[i], rho[i]);
                 let mut div = 0.0f32;
                 let mut diff = 0.0f32;
-                for &j in nb.fluid(i) {
+                nb.fluid(i).each(|j| {
                     let j = j as usize;
                     let x_ij = xi - x[j];
                     let r2 = x_ij.length_squared();
@@ -91,14 +91,14 @@ fn rate<const DIFFUSION: bool>(
                     if DIFFUSION {
                         diff += diffusion.pair(rho_i, rho[j], x_ij, r2, grad, m);
                     }
-                }
-                for &kb in nb.boundary(i) {
+                });
+                nb.boundary(i).each(|kb| {
                     let kb = kb as usize;
                     let x_ib = xi - b.x[kb];
                     let grad = kernel.grad_w(x_ib, x_ib.length());
                     let v_ib = if moving { vi - b.velocity(kb) } else { vi };
                     div += b.psi[kb] * v_ib.dot(grad);
-                }
+                });
                 *drho_i = if DIFFUSION {
                     div + diffusion.scale() * diff
                 } else {

@@ -5,6 +5,7 @@
 use glam::Vec3;
 
 use crate::kernel::Kernel;
+use crate::neighbours::Hits;
 
 /// What particle i's fluid neighbours sum to.
 #[derive(Debug, Default, Clone, Copy)]
@@ -33,22 +34,57 @@ pub struct PairInputs<'a> {
     pub eps_h2: f32,
 }
 
-/// The sums over `neighbours` of particle `i` (itself not among them).
+/// Neighbours decoded from the lists per batch of the four-lane sums.
+pub const BATCH: usize = 128;
+
+/// The sums over `neighbours` of particle `i` (itself not among them);
+/// `batch` is scratch (kept by the caller across particles: zeroing it per
+/// particle cost more than the decoding).
 #[inline(always)]
 pub fn pair_sums<const VISCOSITY: bool>(
     f: &PairInputs<'_>,
     i: usize,
-    neighbours: &[u32],
+    neighbours: Hits<'_>,
     shepard: bool,
+    batch: &mut [u32; BATCH],
 ) -> PairSums {
     let mut out = PairSums::default();
+    // The lists hand out indices by stretches of candidates; the lanes take them in batches.
+    let mut n = 0;
+    neighbours.words(|c, mut w| {
+        // Room for the 56 candidates of a stretch: sum the full fours first.
+        if n > BATCH - 56 {
+            let full = n / 4 * 4;
+            sums_of::<VISCOSITY>(f, i, &batch[..full], shepard, &mut out);
+            batch.copy_within(full..n, 0);
+            n -= full;
+        }
+        while w != 0 {
+            batch[n] = c + w.trailing_zeros();
+            n += 1;
+            w &= w - 1;
+        }
+    });
+    sums_of::<VISCOSITY>(f, i, &batch[..n], shepard, &mut out);
+    out
+}
+
+/// Adds the sums over `neighbours` to `out`.
+#[inline(always)]
+fn sums_of<const VISCOSITY: bool>(
+    f: &PairInputs<'_>,
+    i: usize,
+    neighbours: &[u32],
+    shepard: bool,
+    out: &mut PairSums,
+) {
     #[cfg(target_arch = "x86_64")]
     let rest = {
         let split = neighbours.len() / 4 * 4;
         if shepard {
-            sums4::<VISCOSITY, true>(f, i, &neighbours[..split], &mut out);
+            sums4::<VISCOSITY, true>(f, i, &neighbours[..split], out);
         } else {
-            sums4::<VISCOSITY, false>(f, i, &neighbours[..split], &mut out);
+            sums4::<VISCOSITY, false>(f, i, &neighbours[..split], out);
         }
         &neighbours[split..]
     };
@@ -71,7 +107,6 @@ pub fn pair_sums<const VISCOSITY: bool>(
             out.lap += grad * (m * (vi - f.v[j]).dot(x_ij) / (f.rho[j] * (r2 + f.eps_h2)));
         }
     }
-    out
 }
 
 /// Four lanes of an expression in `t`, lane t for t = 0..4.
@@ -180,6 +215,8 @@ fn sums4<const VISCOSITY: bool, const SHEPARD: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::{Grid, permute};
+    use crate::neighbours::NeighbourLists;
     use crate::simulation::Simulation;
 
     /// The lanes sum what the one-at-a-time loop sums, on a dam break in motion.
@@ -200,20 +237,76 @@ mod tests {
             kernel: &sim.kernel,
             eps_h2: 0.01 * sim.kernel.support_radius2(),
         };
+        assert_lanes_match_loop(&inputs, &sim.neighbours);
+    }
+
+    /// Also where a particle has more neighbours than a batch holds (a cluster
+    /// with some 14 times the neighbours of water at rest), so that batches
+    /// are flushed mid-list.
+    #[test]
+    fn sums_match_across_batches() {
+        let h = 0.1f32;
+        let n = 3000;
+        // Points spread evenly over a cube of edge 3 h.
+        let mut x: Vec<Vec3> = (0..n)
+            .map(|k| {
+                let f = k as f32;
+                let u = Vec3::new(
+                    (f * 0.618).fract(),
+                    (f * 0.414).fract(),
+                    (f * 0.732).fract(),
+                );
+                (u - Vec3::splat(0.5)) * (3.0 * h)
+            })
+            .collect();
+        let (lo, hi) = (Vec3::splat(-2.0 * h), Vec3::splat(2.0 * h));
+        let mut grid = Grid::new(lo, hi, h);
+        let mut cell = vec![0; n];
+        let mut perm = vec![0; n];
+        grid.sort(&x, &mut cell, &mut perm);
+        permute(&mut x, &mut vec![Vec3::ZERO; n], &perm);
+        let bgrid = Grid::new(lo, hi, h);
+        let mut lists = NeighbourLists::default();
+        lists.build(&x, &grid, &[], &bgrid, None, h, None);
+        let most = (0..n).map(|i| lists.fluid(i).count()).max().unwrap();
+        assert!(
+            most > 2 * BATCH,
+            "{most} neighbours at most: no batch would be flushed"
+        );
+        let v: Vec<Vec3> = x.iter().map(|p| Vec3::new(p.y, -p.x, 0.5 * p.z)).collect();
+        let rho: Vec<f32> = (0..n).map(|k| 1000.0 + (k % 13) as f32).collect();
+        let dp: Vec<f32> = (0..n).map(|k| 1e-3 * (k % 7) as f32).collect();
+        let kernel = Kernel::new(common::scene::KernelKind::CubicSpline, h);
+        let inputs = PairInputs {
+            x: &x,
+            v: &v,
+            rho: &rho,
+            dp: &dp,
+            mass: 0.01,
+            kernel: &kernel,
+            eps_h2: 0.01 * h * h,
+        };
+        assert_lanes_match_loop(&inputs, &lists);
+    }
+
+    /// Every particle's sums by `pair_sums` against a scalar loop over its listed
+    /// neighbours, within single-precision rounding (1e-5 of the largest sum).
+    fn assert_lanes_match_loop(f: &PairInputs<'_>, lists: &NeighbourLists) {
         let (mut worst, mut scale) = ([0.0f32; 4], [0.0f32; 4]);
-        for i in 0..f.len() {
-            let nb = sim.neighbours.fluid(i);
-            let got = pair_sums::<true>(&inputs, i, nb, true);
+        let kernel = f.kernel;
+        for i in 0..f.x.len() {
+            let nb: Vec<u32> = lists.fluid(i).to_vec();
+            let got = pair_sums::<true>(f, i, lists.fluid(i), true, &mut [0; BATCH]);
             let mut want = PairSums::default();
-            for &j in nb {
+            for &j in &nb {
                 let j = j as usize;
                 let x_ij = f.x[i] - f.x[j];
                 let r2 = x_ij.length_squared();
-                let grad = sim.kernel.grad_w(x_ij, r2.sqrt());
-                want.acc -= grad * (f.mass * (f.p_over_rho2[i] + f.p_over_rho2[j]));
-                want.lap += grad
-                    * (f.mass * (f.v[i] - f.v[j]).dot(x_ij) / (f.rho[j] * (r2 + inputs.eps_h2)));
-                let w = sim.kernel.w(r2.sqrt()) / f.rho[j];
+                let grad = kernel.grad_w(x_ij, r2.sqrt());
+                want.acc -= grad * (f.mass * (f.dp[i] + f.dp[j]));
+                want.lap +=
+                    grad * (f.mass * (f.v[i] - f.v[j]).dot(x_ij) / (f.rho[j] * (r2 + f.eps_h2)));
+                let w = kernel.w(r2.sqrt()) / f.rho[j];
                 want.sw += w;
                 want.sv += f.v[j] * w;
             }

@@ -165,6 +165,27 @@ impl Grid {
         n
     }
 
+    /// Like [`Grid::neighbour_ranges`], with the empty runs kept: run
+    /// `3 (dz + 1) + (dy + 1)` is the one at offset (dy, dz) in y and z.
+    #[inline(always)]
+    pub fn neighbour_runs(&self, c: [i32; 3], out: &mut [(u32, u32); 9]) {
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                let r = self.rank[self.linear([c[0] - SPLIT_X, c[1] + dy, c[2] + dz])] as usize;
+                out[(3 * (dz + 1) + dy + 1) as usize] = (
+                    self.cell_start[r],
+                    self.cell_start[r + 2 * SPLIT_X as usize + 1],
+                );
+            }
+        }
+    }
+
+    /// The lower corner of cell `c`.
+    #[inline(always)]
+    pub fn cell_min(&self, c: [i32; 3]) -> Vec3 {
+        self.origin + Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) / self.inv_cell
+    }
+
     /// Calls `f` with each index range of [`Grid::neighbour_ranges`].
     #[inline(always)]
     pub fn for_each_neighbour_range(&self, c: [i32; 3], mut f: impl FnMut(std::ops::Range<usize>)) {

@@ -2,6 +2,14 @@
 //! its fluid neighbours (itself excluded) and its boundary neighbours within the
 //! support radius.
 //!
+//! The lists are bit masks over the search's candidates: the particles of a
+//! cell share their candidate ranges (9 runs of cells in the fluid grid, as many
+//! in each boundary grid), and each particle keeps one bit per candidate, set
+//! for a neighbour. At about 6 candidates per neighbour that is 1 bit against 5
+//! of a 32-bit index per candidate, so the lists take a quarter of the memory
+//! that index lists take, and the search stores four candidates' verdicts at a
+//! time instead of one index per hit.
+//!
 //! Lists are kept per block of consecutive particles so that blocks are filled
 //! in parallel without a shared allocator; the buffers only grow, so after the
 //! first steps building them allocates nothing.
@@ -15,13 +23,28 @@ use crate::kernel::Kernel;
 /// Particles per block of neighbour lists (and per parallel task of every pass).
 pub const BLOCK: usize = 512;
 
+/// The particles of one cell within a block: their candidate ranges.
+#[derive(Debug, Default, Clone, Copy)]
+struct Group {
+    /// `ranges[at..at + nf]` are the fluid ranges, the next `nb` the boundary ones.
+    at: u32,
+    nf: u16,
+    nb: u16,
+    /// Fluid candidates (bits) per particle: its boundary bits follow its fluid bits.
+    candidates_f: u32,
+}
+
 #[derive(Debug, Default, Clone)]
 struct Block {
-    /// `fluid[fluid_start[k]..fluid_start[k+1]]` are the fluid neighbours of the k-th particle of the block.
-    fluid_start: Vec<u32>,
-    fluid: Vec<u32>,
-    boundary_start: Vec<u32>,
-    boundary: Vec<u32>,
+    /// The k-th particle of the block: the bit where its candidates' bits begin
+    /// and its group.
+    start: Vec<u32>,
+    group: Vec<u16>,
+    groups: Vec<Group>,
+    /// Candidate index ranges `(s, e)` of the groups.
+    ranges: Vec<(u32, u32)>,
+    /// The candidates' bits, least significant first, with a zero word after the last.
+    bits: Vec<u64>,
 }
 
 /// Neighbour lists of all fluid particles.
@@ -101,26 +124,41 @@ impl NeighbourLists {
         }
     }
 
-    /// Fluid neighbours of particle `i`.
+    /// Fluid neighbours of particle `i`, in increasing order within each run.
     #[inline(always)]
-    pub fn fluid(&self, i: usize) -> &[u32] {
+    pub fn fluid(&self, i: usize) -> Hits<'_> {
         let b = &self.blocks[i / BLOCK];
         let k = i % BLOCK;
-        &b.fluid[b.fluid_start[k] as usize..b.fluid_start[k + 1] as usize]
+        let g = b.groups[b.group[k] as usize];
+        let at = g.at as usize;
+        Hits::new(&b.bits, &b.ranges[at..at + g.nf as usize], b.start[k])
     }
 
     /// Boundary neighbours of particle `i`.
     #[inline(always)]
-    pub fn boundary(&self, i: usize) -> &[u32] {
+    pub fn boundary(&self, i: usize) -> Hits<'_> {
         let b = &self.blocks[i / BLOCK];
         let k = i % BLOCK;
-        &b.boundary[b.boundary_start[k] as usize..b.boundary_start[k + 1] as usize]
+        let g = b.groups[b.group[k] as usize];
+        let at = g.at as usize + g.nf as usize;
+        Hits::new(
+            &b.bits,
+            &b.ranges[at..at + g.nb as usize],
+            b.start[k] + g.candidates_f,
+        )
+    }
+
+    /// Whether particle `i` has any boundary neighbour.
+    #[inline(always)]
+    pub fn near_boundary(&self, i: usize) -> bool {
+        self.boundary(i).any()
     }
 
     /// Total number of fluid-fluid and fluid-boundary pairs (for statistics).
     pub fn pair_counts(&self) -> (usize, usize) {
-        self.blocks.iter().fold((0, 0), |(f, b), bl| {
-            (f + bl.fluid.len(), b + bl.boundary.len())
+        let n: usize = self.blocks.iter().map(|b| b.start.len()).sum();
+        (0..n).fold((0, 0), |(f, b), i| {
+            (f + self.fluid(i).count(), b + self.boundary(i).count())
         })
     }
 
@@ -129,12 +167,157 @@ impl NeighbourLists {
         self.blocks
             .iter()
             .map(|b| {
-                4 * (b.fluid.capacity()
-                    + b.boundary.capacity()
-                    + b.fluid_start.capacity()
-                    + b.boundary_start.capacity())
+                4 * b.start.capacity()
+                    + 2 * b.group.capacity()
+                    + std::mem::size_of::<Group>() * b.groups.capacity()
+                    + 8 * b.ranges.capacity()
+                    + 8 * b.bits.capacity()
             })
             .sum()
+    }
+}
+
+/// The neighbours one particle's bits mark: for each of its candidate ranges
+/// `(s, e)`, the indices `s + t` whose bit t is set.
+#[derive(Clone, Copy)]
+pub struct Hits<'a> {
+    /// The bit stream as little-endian bytes, with at least 8 bytes after the last bit.
+    bytes: &'a [u8],
+    ranges: &'a [(u32, u32)],
+    /// The bit of the first candidate.
+    pos: u32,
+}
+
+impl<'a> Hits<'a> {
+    #[inline(always)]
+    fn new(bits: &'a [u64], ranges: &'a [(u32, u32)], pos: u32) -> Self {
+        // SAFETY: any 8 bytes of a u64 are valid u8s; same length in bytes, and
+        // u8 has no alignment to meet. The words are stored little-endian.
+        let bytes =
+            unsafe { std::slice::from_raw_parts(bits.as_ptr() as *const u8, bits.len() * 8) };
+        Hits { bytes, ranges, pos }
+    }
+
+    /// Calls `f(c, w)` for each stretch of up to 56 candidates `c, c + 1, ...`
+    /// of the ranges, in increasing order: bit t of `w` is set when `c + t` is a
+    /// neighbour.
+    #[inline(always)]
+    pub fn words(self, mut f: impl FnMut(u32, u64)) {
+        let mut pos = self.pos as usize;
+        for &(s, e) in self.ranges {
+            let mut c = s;
+            // One unaligned 8-byte read at the byte holding bit `pos`, shifted
+            // by at most 7, holds the next 56 bits.
+            loop {
+                let at = pos / 8;
+                let word = u64::from_le_bytes(self.bytes[at..at + 8].try_into().unwrap());
+                let take = (e - c).min(56);
+                f(c, (word >> (pos % 8)) & ((1u64 << take) - 1));
+                c += take;
+                pos += take as usize;
+                if c >= e {
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Calls `f` with each neighbour, range by range in increasing order.
+    #[inline(always)]
+    pub fn each(self, mut f: impl FnMut(u32)) {
+        self.words(|c, mut w| {
+            while w != 0 {
+                f(c + w.trailing_zeros());
+                w &= w - 1;
+            }
+        });
+    }
+
+    /// How many neighbours.
+    pub fn count(self) -> usize {
+        let mut n = 0;
+        self.each(|_| n += 1);
+        n
+    }
+
+    /// Whether there is any neighbour.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        let mut pos = self.pos as usize;
+        self.ranges.iter().any(|&(s, e)| {
+            let mut c = s;
+            loop {
+                let at = pos / 8;
+                let word = u64::from_le_bytes(self.bytes[at..at + 8].try_into().unwrap());
+                let take = (e - c).min(56);
+                if (word >> (pos % 8)) & ((1u64 << take) - 1) != 0 {
+                    return true;
+                }
+                c += take;
+                pos += take as usize;
+                if c >= e {
+                    return false;
+                }
+            }
+        })
+    }
+
+    /// The neighbours as a vector (for diagnostics and tests).
+    pub fn to_vec(self) -> Vec<u32> {
+        let mut v = Vec::new();
+        self.each(|j| v.push(j));
+        v
+    }
+}
+
+/// Appends bits to a stream of 64-bit words.
+struct BitWriter<'a> {
+    out: &'a mut Vec<u64>,
+    acc: u64,
+    /// Bits held in `acc`.
+    n: u32,
+    /// Bits written in all.
+    total: u32,
+}
+
+impl BitWriter<'_> {
+    /// Appends the `len` (at most 64) low bits of `mask` (its other bits are 0).
+    #[inline(always)]
+    fn push(&mut self, mask: u64, len: u32) {
+        if len == 0 {
+            return;
+        }
+        self.acc |= mask << self.n;
+        self.n += len;
+        self.total += len;
+        if self.n >= 64 {
+            self.out.push(self.acc.to_le());
+            self.n -= 64;
+            // The bits of `mask` that did not fit (none when n is 0).
+            self.acc = if self.n == 0 {
+                0
+            } else {
+                mask >> (len - self.n)
+            };
+        }
+    }
+
+    /// Appends `len` zero bits.
+    #[inline(always)]
+    fn push_zeros(&mut self, mut len: u32) {
+        while len > 64 {
+            self.push(0, 64);
+            len -= 64;
+        }
+        self.push(0, len);
+    }
+
+    /// Writes the bits held and the closing zero word.
+    fn finish(self) {
+        if self.n > 0 {
+            self.out.push(self.acc.to_le());
+        }
+        self.out.push(0);
     }
 }
 
@@ -148,71 +331,96 @@ fn fill_block<const DENSITY: bool>(
 ) {
     let (x, xb) = (src.x, src.xb);
     let hi = (lo + BLOCK).min(x.len());
-    block.fluid.clear();
-    block.boundary.clear();
-    block.fluid_start.clear();
-    block.boundary_start.clear();
+    block.start.clear();
+    block.group.clear();
+    block.groups.clear();
+    block.ranges.clear();
+    block.bits.clear();
+    let mut bits = BitWriter {
+        out: &mut block.bits,
+        acc: 0,
+        n: 0,
+        total: 0,
+    };
     // Sorted particles come in runs of the same cell, which share their ranges.
     let mut cell = [i32::MIN; 3];
     let (mut fr, mut br) = ([(0u32, 0u32); 9], [(0u32, 0u32); 18]);
+    let (mut corner_f, mut corner_b) = ([0u8; 9], [0u8; 18]);
     let (mut nf, mut nbr) = (0, 0);
-    let (mut candidates_f, mut candidates_b) = (0usize, 0usize);
+    let mut candidates = 0usize;
+    let mut cell_min = Vec3::ZERO;
+    let h = src.h2.sqrt();
     for i in lo..hi {
         let xi = x[i];
-        block.fluid_start.push(block.fluid.len() as u32);
-        block.boundary_start.push(block.boundary.len() as u32);
         let c = src.fluid_grid.coords(xi);
         if c != cell {
             cell = c;
-            nf = src.fluid_grid.neighbour_ranges(c, &mut fr);
+            cell_min = src.fluid_grid.cell_min(c);
+            nf = runs_of(src.fluid_grid, c, 0, &mut fr, &mut corner_f);
             nbr = 0;
             if !xb.is_empty() {
-                let mut ranges = [(0u32, 0u32); 9];
-                nbr = src.boundary_grid.neighbour_ranges(c, &mut ranges);
-                br[..nbr].copy_from_slice(&ranges[..nbr]);
+                nbr = runs_of(src.boundary_grid, c, 0, &mut br, &mut corner_b);
                 if let Some((grid, offset)) = src.moving {
-                    let nm = grid.neighbour_ranges(c, &mut ranges);
-                    for (slot, &(s, e)) in br[nbr..].iter_mut().zip(&ranges[..nm]) {
-                        *slot = (s + offset, e + offset);
-                    }
-                    nbr += nm;
+                    nbr += runs_of(grid, c, offset, &mut br[nbr..], &mut corner_b[nbr..]);
                 }
             }
-            candidates_f = fr[..nf].iter().map(|&(s, e)| (e - s) as usize).sum();
-            candidates_b = br[..nbr].iter().map(|&(s, e)| (e - s) as usize).sum();
+            let candidates_f: u32 = fr[..nf].iter().map(|&(s, e)| e - s).sum();
+            candidates = candidates_f as usize
+                + br[..nbr]
+                    .iter()
+                    .map(|&(s, e)| (e - s) as usize)
+                    .sum::<usize>();
+            block.groups.push(Group {
+                at: block.ranges.len() as u32,
+                nf: nf as u16,
+                nb: nbr as u16,
+                candidates_f,
+            });
+            block.ranges.extend_from_slice(&fr[..nf]);
+            block.ranges.extend_from_slice(&br[..nbr]);
         }
+        block.start.push(bits.total);
+        block.group.push((block.groups.len() - 1) as u16);
         // Grow by an eighth at a time, not by doubling: the lists are
-        // the largest buffers, and doubling would leave a third slack.
-        reserve_some(&mut block.fluid, candidates_f);
-        reserve_some(&mut block.boundary, candidates_b);
+        // large buffers, and doubling would leave a third slack.
+        let words = candidates / 64 + 2;
+        if bits.out.capacity() - bits.out.len() < words {
+            let len = bits.out.len();
+            bits.out.reserve_exact(words.max(len / 8));
+        }
         let me = i as u32;
         let mut sum_f = Sum::default();
         let mut sum_b = Sum::default();
         let kernel = density.as_ref().map(|d| d.0);
-        for &(s, e) in &fr[..nf] {
-            collect_within::<DENSITY>(
-                xi,
-                src.h2,
-                x,
-                s,
-                e,
-                me,
-                &mut block.fluid,
-                kernel,
-                None,
-                &mut sum_f,
-            );
+        let far = far_corners(xi - cell_min, h, src.h2);
+        for (&(s, e), &corner) in fr[..nf].iter().zip(&corner_f) {
+            if corner & far != 0 {
+                bits.push_zeros(e - s);
+            } else if (s..e).contains(&me) {
+                // Only the run holding the particle itself needs to leave it out.
+                collect_within::<DENSITY, true>(
+                    xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
+                );
+            } else {
+                collect_within::<DENSITY, false>(
+                    xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
+                );
+            }
         }
         let psi = density.as_ref().map(|d| d.2);
-        for &(s, e) in &br[..nbr] {
-            collect_within::<DENSITY>(
+        for (&(s, e), &corner) in br[..nbr].iter().zip(&corner_b) {
+            if corner & far != 0 {
+                bits.push_zeros(e - s);
+                continue;
+            }
+            collect_within::<DENSITY, false>(
                 xi,
                 src.h2,
                 xb,
                 s,
                 e,
                 u32::MAX,
-                &mut block.boundary,
+                &mut bits,
                 kernel,
                 psi,
                 &mut sum_b,
@@ -222,8 +430,7 @@ fn fill_block<const DENSITY: bool>(
             rho[i - lo] = *mass * sum_f.total() + sum_b.total();
         }
     }
-    block.fluid_start.push(block.fluid.len() as u32);
-    block.boundary_start.push(block.boundary.len() as u32);
+    bits.finish();
 }
 
 /// A sum kept in four lanes, added up at the end.
@@ -261,66 +468,90 @@ impl Sum {
     }
 }
 
-/// Makes room for `more` elements, growing by at least an eighth of the length.
+/// Which of the four corner runs (dy, dz = -1 or +1) is which bit: run
+/// `3 (dz + 1) + (dy + 1)` of [`Grid::neighbour_runs`].
+const CORNER: [u8; 9] = [1, 0, 2, 0, 0, 0, 4, 0, 8];
+
+/// Appends the non-empty runs of `grid` around cell `c` (indices shifted by
+/// `offset`) to `out`, and their corner bits to `corner`; returns how many.
 #[inline(always)]
-fn reserve_some(v: &mut Vec<u32>, more: usize) {
-    if v.capacity() - v.len() < more {
-        v.reserve_exact(more.max(v.len() / 8));
+fn runs_of(
+    grid: &Grid,
+    c: [i32; 3],
+    offset: u32,
+    out: &mut [(u32, u32)],
+    corner: &mut [u8],
+) -> usize {
+    let mut all = [(0u32, 0u32); 9];
+    grid.neighbour_runs(c, &mut all);
+    let mut n = 0;
+    for (k, &(s, e)) in all.iter().enumerate() {
+        if s < e {
+            out[n] = (s + offset, e + offset);
+            corner[n] = CORNER[k];
+            n += 1;
+        }
     }
+    n
 }
 
-/// Appends to `out` the indices in `s..e` (except `skip`) of the points of `x`
-/// closer than sqrt(h2) to `xi`. Candidates are tested four at a time into a bit
-/// mask and hits are read off the mask: most candidates are rejected, and this
-/// keeps the rejection free of unpredictable branches. With `DENSITY`, adds
-/// W(|xi - x_j|) (times `weight[j]` when given) of every candidate to `sum`, four
-/// at a time: W vanishes beyond the support, and `skip` (the particle itself) is
-/// its own W(0).
+/// The corner runs that cannot hold a neighbour of a particle at `f` from its
+/// cell's lower corner (cells of edge `h`): those whose nearest edge (along x)
+/// is at least `h` away in y and z. For a particle spread evenly over its cell,
+/// a corner run is out of reach with probability 1 - pi/4, which spares a tenth
+/// of the candidates. A margin of 1e-4 keeps rounding from dropping a neighbour.
+#[inline(always)]
+fn far_corners(f: Vec3, h: f32, h2: f32) -> u8 {
+    let (ly, hy) = (f.y.max(0.0), (h - f.y).max(0.0));
+    let (lz, hz) = (f.z.max(0.0), (h - f.z).max(0.0));
+    let reach = h2 * 1.0001;
+    ((ly * ly + lz * lz >= reach) as u8)
+        | ((hy * hy + lz * lz >= reach) as u8) << 1
+        | ((ly * ly + hz * hz >= reach) as u8) << 2
+        | ((hy * hy + hz * hz >= reach) as u8) << 3
+}
+
+/// Appends to `bits` one bit per candidate in `s..e` of `x`: set for those
+/// closer than sqrt(h2) to `xi` (with `SKIP`, except `skip`). Candidates are
+/// tested four at a time into a bit mask, which is stored as it is: most
+/// candidates are rejected, and this keeps the rejection free of unpredictable
+/// branches. With `DENSITY`, adds W(|xi - x_j|) (times `weight[j]` when given)
+/// of every candidate to `sum`, four at a time: W vanishes beyond the support,
+/// and `skip` (the particle itself) is its own W(0).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn collect_within<const DENSITY: bool>(
+fn collect_within<const DENSITY: bool, const SKIP: bool>(
     xi: Vec3,
     h2: f32,
     x: &[Vec3],
     s: u32,
     e: u32,
     skip: u32,
-    out: &mut Vec<u32>,
+    bits: &mut BitWriter<'_>,
     kernel: Option<&Kernel>,
     weight: Option<&[f32]>,
     sum: &mut Sum,
 ) {
     let run = &x[s as usize..e as usize];
     let mut base = s;
+    // The run's bits, 16 groups of four (64 bits) at a time.
+    let mut sixteens = run.chunks_exact(64);
+    for sixteen in &mut sixteens {
+        let mut acc = 0u64;
+        for (g, chunk) in sixteen.chunks_exact(4).enumerate() {
+            let mask = group::<DENSITY, SKIP>(xi, h2, x, chunk, base, skip, kernel, weight, sum);
+            acc |= (mask as u64) << (4 * g);
+            base += 4;
+        }
+        bits.push(acc, 64);
+    }
+    let run = sixteens.remainder();
+    let (mut acc, mut shift) = (0u64, 0u32);
     let mut chunks = run.chunks_exact(4);
     for chunk in &mut chunks {
-        let (mut mask, _d2) = within4(xi, h2, chunk);
-        // Most groups of four hold no neighbour: W is evaluated only for the others.
-        #[cfg(target_arch = "x86_64")]
-        if DENSITY
-            && mask != 0
-            && let Some(kernel) = kernel
-        {
-            use std::arch::x86_64::*;
-            let w = kernel.w_sq4(_d2);
-            // SAFETY: SSE intrinsics; the four weights are loaded from a checked slice of four.
-            unsafe {
-                let w = match weight {
-                    Some(wt) => {
-                        let b = base as usize;
-                        let g = &wt[b..b + 4];
-                        _mm_mul_ps(w, _mm_loadu_ps(g.as_ptr()))
-                    }
-                    None => w,
-                };
-                sum.lanes = _mm_add_ps(sum.lanes, w);
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        if DENSITY && let Some(kernel) = kernel {
-            add_scalar(xi, x, base, chunk.len(), kernel, weight, sum);
-        }
-        push_hits(&mut mask, base, skip, out);
+        let mask = group::<DENSITY, SKIP>(xi, h2, x, chunk, base, skip, kernel, weight, sum);
+        acc |= (mask as u64) << shift;
+        shift += 4;
         base += 4;
     }
     let rest = chunks.remainder();
@@ -334,7 +565,60 @@ fn collect_within<const DENSITY: bool>(
     {
         add_scalar(xi, x, base, rest.len(), kernel, weight, sum);
     }
-    push_hits(&mut mask, base, skip, out);
+    if SKIP && skip.wrapping_sub(base) < 4 {
+        mask &= !(1 << (skip - base));
+    }
+    // shift is at most 60 here, and the rest at most 3 bits.
+    bits.push(acc | (mask as u64) << shift, shift + rest.len() as u32);
+}
+
+/// The mask of the four candidates `chunk` (= `x[base..base + 4]`) of
+/// [`collect_within`], with their W added to `sum`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn group<const DENSITY: bool, const SKIP: bool>(
+    xi: Vec3,
+    h2: f32,
+    x: &[Vec3],
+    chunk: &[Vec3],
+    base: u32,
+    skip: u32,
+    kernel: Option<&Kernel>,
+    weight: Option<&[f32]>,
+    sum: &mut Sum,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    let _ = x; // read by the scalar fallback only
+    let (mut mask, _d2) = within4(xi, h2, chunk);
+    // Most groups of four hold no neighbour: W is evaluated only for the others.
+    #[cfg(target_arch = "x86_64")]
+    if DENSITY
+        && mask != 0
+        && let Some(kernel) = kernel
+    {
+        use std::arch::x86_64::*;
+        let w = kernel.w_sq4(_d2);
+        // SAFETY: SSE intrinsics; the four weights are loaded from a checked slice of four.
+        unsafe {
+            let w = match weight {
+                Some(wt) => {
+                    let b = base as usize;
+                    let g = &wt[b..b + 4];
+                    _mm_mul_ps(w, _mm_loadu_ps(g.as_ptr()))
+                }
+                None => w,
+            };
+            sum.lanes = _mm_add_ps(sum.lanes, w);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    if DENSITY && let Some(kernel) = kernel {
+        add_scalar(xi, x, base, chunk.len(), kernel, weight, sum);
+    }
+    if SKIP && skip.wrapping_sub(base) < 4 {
+        mask &= !(1 << (skip - base));
+    }
+    mask
 }
 
 /// Adds W(|xi - x_j|) (times `weight[j]`) for j in `base..base + len`, one at a time.
@@ -421,18 +705,6 @@ fn within4(xi: Vec3, h2: f32, c: &[Vec3]) -> (u32, ()) {
         mask |= (((xi - *xj).length_squared() < h2) as u32) << t;
     }
     (mask, ())
-}
-
-/// Appends `base + t` for every bit t of `mask`, except `skip`.
-#[inline(always)]
-fn push_hits(mask: &mut u32, base: u32, skip: u32, out: &mut Vec<u32>) {
-    if skip.wrapping_sub(base) < 4 {
-        *mask &= !(1 << (skip - base));
-    }
-    while *mask != 0 {
-        out.push(base + mask.trailing_zeros());
-        *mask &= *mask - 1;
-    }
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ use crate::effects::{
     Effect, PairTerm, Stage, StepView, ViscosityTerm, density_diffusion_for, effects_for,
 };
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
-use crate::fluid_pairs::{PairInputs, pair_sums};
+use crate::fluid_pairs::{BATCH, PairInputs, pair_sums};
 use crate::grid::{Grid, permute};
 use crate::kernel::Kernel;
 use crate::neighbours::{BLOCK, DensitySum, NeighbourLists};
@@ -725,14 +725,16 @@ impl Simulation {
             .for_each(|(blk, (a_blk, reaction))| {
                 reaction.fill([DVec3::ZERO; 2]);
                 let base = blk * BLOCK;
+                let mut batch = [0u32; BATCH];
                 for (k, ai) in a_blk.iter_mut().enumerate() {
                     let i = base + k;
                     let (xi, vi) = (x[i], v[i]);
                     let dpi = dp[i];
                     // Near a wall with damping: the Shepard mean of the fluid's velocity
                     // around i, which the damping measures i's motion against.
-                    let near_wall = damping > 0.0 && !nb.boundary(i).is_empty();
-                    let sums = pair_sums::<VISCOSITY>(&pairs, i, nb.fluid(i), near_wall);
+                    let near_wall = damping > 0.0 && nb.near_boundary(i);
+                    let sums =
+                        pair_sums::<VISCOSITY>(&pairs, i, nb.fluid(i), near_wall, &mut batch);
                     let mut acc = sums.acc;
                     let lap = sums.lap;
                     let (sw, sv) = if near_wall {
@@ -744,7 +746,7 @@ impl Simulation {
                     let v_mean = if near_wall { sv / sw } else { Vec3::ZERO };
                     let mut lap_b = Vec3::ZERO;
                     if dpi != 0.0 || extrapolated || (VISCOSITY && visc.boundary > 0.0) {
-                        for &kb in nb.boundary(i) {
+                        nb.boundary(i).each(|kb| {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
                             let r2 = x_ib.length_squared();
@@ -780,7 +782,7 @@ impl Simulation {
                             let r = &mut reaction[b.object[kb] as usize];
                             r[0] += f_b;
                             r[1] += b.x[kb].as_dvec3().cross(f_b);
-                        }
+                        });
                     }
                     if VISCOSITY {
                         acc += lap * visc.fluid;
@@ -912,7 +914,7 @@ impl Simulation {
                     let x_old = *x;
                     *v += *a * dt;
                     *x += *v * dt;
-                    for &kb in nb.boundary(blk * BLOCK + k) {
+                    nb.boundary(blk * BLOCK + k).each(|kb| {
                         let kb = kb as usize;
                         let mut n = b.n[kb];
                         if b.objects[b.object[kb] as usize].two_sided
@@ -930,7 +932,7 @@ impl Simulation {
                                 *v -= n * vn;
                             }
                         }
-                    }
+                    });
                     for axis in 0..3 {
                         if x[axis] < lo[axis] {
                             x[axis] = lo[axis];
@@ -955,9 +957,10 @@ impl Simulation {
         let neighbours: Vec<usize> = self
             .neighbours
             .fluid(particle)
-            .iter()
+            .to_vec()
+            .into_iter()
             .take(8)
-            .map(|&j| j as usize)
+            .map(|j| j as usize)
             .collect();
         BlowUp {
             step: self.step,
@@ -974,7 +977,7 @@ impl Simulation {
                 },
                 f.rho[particle],
                 self.params.pressure(f.rho[particle]),
-                self.neighbours.fluid(particle).len()
+                self.neighbours.fluid(particle).count()
             ),
         }
     }

@@ -72,11 +72,11 @@ impl Effect for SurfaceTension {
                 for (k, n) in n_blk.iter_mut().enumerate() {
                     let i = base + k;
                     let mut sum = Vec3::ZERO;
-                    for &j in view.neighbours.fluid(i) {
+                    view.neighbours.fluid(i).each(|j| {
                         let j = j as usize;
                         let x_ij = x[i] - x[j];
                         sum += view.kernel.grad_w(x_ij, x_ij.length()) * (m / rho[j]);
-                    }
+                    });
                     *n = sum * self.h;
                 }
             });
@@ -89,7 +89,7 @@ impl Effect for SurfaceTension {
                 for (k, ai) in a_blk.iter_mut().enumerate() {
                     let i = base + k;
                     let mut sum = Vec3::ZERO;
-                    for &j in view.neighbours.fluid(i) {
+                    view.neighbours.fluid(i).each(|j| {
                         let j = j as usize;
                         let x_ij = x[i] - x[j];
                         let r = x_ij.length();
@@ -100,7 +100,7 @@ impl Effect for SurfaceTension {
                             Vec3::ZERO
                         };
                         sum += (cohesion + (normals[i] - normals[j])) * k_ij;
-                    }
+                    });
                     *ai -= sum * self.gamma;
                 }
             });

@@ -52,26 +52,26 @@ impl Effect for Viscosity {
                     let (xi, vi) = (x[i], v[i]);
                     let mut lap = Vec3::ZERO;
                     if factor_f > 0.0 {
-                        for &j in view.neighbours.fluid(i) {
+                        view.neighbours.fluid(i).each(|j| {
                             let j = j as usize;
                             let x_ij = xi - x[j];
                             let r2 = x_ij.length_squared();
                             let grad = view.kernel.grad_w(x_ij, r2.sqrt());
                             lap +=
                                 grad * (m * (vi - v[j]).dot(x_ij) / (rho[j] * (r2 + self.eps_h2)));
-                        }
+                        });
                         lap *= factor_f;
                     }
                     if factor_b > 0.0 {
                         let mut lap_b = Vec3::ZERO;
-                        for &kb in view.neighbours.boundary(i) {
+                        view.neighbours.boundary(i).each(|kb| {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
                             let r2 = x_ib.length_squared();
                             let grad = view.kernel.grad_w(x_ib, r2.sqrt());
                             let psi = b.psi[kb] * b.viscous_weight(kb);
                             lap_b += grad * (psi * vi.dot(x_ib) / (r2 + self.eps_h2));
-                        }
+                        });
                         lap += lap_b * (factor_b / rho[i]);
                     }
                     *ai += lap;

@@ -60,12 +60,12 @@ impl Effect for Xsph {
                         let i = base + k;
                         let u_i = v[i] + a[i] * dt;
                         let mut sum = Vec3::ZERO;
-                        for &j in view.neighbours.fluid(i) {
+                        view.neighbours.fluid(i).each(|j| {
                             let j = j as usize;
                             let r = (x[i] - x[j]).length();
                             let u_j = v[j] + a[j] * dt;
                             sum += (u_j - u_i) * (2.0 * m / (rho[i] + rho[j]) * view.kernel.w(r));
-                        }
+                        });
                         *c = sum * scale;
                     }
                 });
