@@ -32,6 +32,9 @@ pub struct PairInputs<'a> {
     pub kernel: &'a Kernel,
     /// eps h^2 of eq. 9's denominator.
     pub eps_h2: f32,
+    /// Sum sixteen neighbours at a time (AVX-512F, with gathers); only where
+    /// the CPU has it ([`crate::neighbours::NeighbourLists::wide`]).
+    pub wide: bool,
 }
 
 /// Neighbours decoded from the lists per batch of the four-lane sums.
@@ -78,6 +81,18 @@ fn sums_of<const VISCOSITY: bool>(
     shepard: bool,
     out: &mut PairSums,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if f.wide {
+        // SAFETY: `wide` is set only where the CPU has AVX-512F.
+        unsafe {
+            if shepard {
+                crate::fluid_pairs_avx512::sums16::<VISCOSITY, true>(f, i, neighbours, out);
+            } else {
+                crate::fluid_pairs_avx512::sums16::<VISCOSITY, false>(f, i, neighbours, out);
+            }
+        }
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     let rest = {
         let split = neighbours.len() / 4 * 4;
@@ -236,8 +251,20 @@ mod tests {
             mass: f.mass,
             kernel: &sim.kernel,
             eps_h2: 0.01 * sim.kernel.support_radius2(),
+            wide: false,
         };
         assert_lanes_match_loop(&inputs, &sim.neighbours);
+        if sim.neighbours.wide() {
+            assert_lanes_match_loop(
+                &PairInputs {
+                    wide: true,
+                    ..inputs
+                },
+                &sim.neighbours,
+            );
+        } else {
+            eprintln!("the sixteen-lane sums are not tested: this CPU has no AVX-512F");
+        }
     }
 
     /// Also where a particle has more neighbours than a batch holds (a cluster
@@ -285,8 +312,18 @@ mod tests {
             mass: 0.01,
             kernel: &kernel,
             eps_h2: 0.01 * h * h,
+            wide: false,
         };
         assert_lanes_match_loop(&inputs, &lists);
+        if lists.wide() {
+            assert_lanes_match_loop(
+                &PairInputs {
+                    wide: true,
+                    ..inputs
+                },
+                &lists,
+            );
+        }
     }
 
     /// Every particle's sums by `pair_sums` against a scalar loop over its listed

@@ -120,6 +120,62 @@ impl Kernel {
         }
     }
 
+    /// W at sixteen squared distances at once (AVX-512F), as [`Kernel::w_sq4`].
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(crate) fn w_sq16(&self, d2: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
+        use std::arch::x86_64::*;
+        let set1 = |a: f32| _mm512_set1_ps(a);
+        let q = _mm512_mul_ps(_mm512_sqrt_ps(d2), set1(self.inv_h));
+        let t = _mm512_max_ps(_mm512_sub_ps(set1(1.0), q), _mm512_setzero_ps());
+        let t2 = _mm512_mul_ps(t, t);
+        let w = match self.kind {
+            KernelKind::CubicSpline => {
+                let u = _mm512_max_ps(_mm512_sub_ps(set1(0.5), q), _mm512_setzero_ps());
+                let u3 = _mm512_mul_ps(_mm512_mul_ps(u, u), u);
+                _mm512_sub_ps(
+                    _mm512_mul_ps(set1(2.0), _mm512_mul_ps(t2, t)),
+                    _mm512_mul_ps(set1(8.0), u3),
+                )
+            }
+            KernelKind::WendlandC2 => _mm512_mul_ps(
+                _mm512_mul_ps(t2, t2),
+                _mm512_add_ps(set1(1.0), _mm512_mul_ps(set1(4.0), q)),
+            ),
+        };
+        _mm512_mul_ps(w, set1(self.sigma))
+    }
+
+    /// dW/dr / r at sixteen squared distances at once (AVX-512F), as
+    /// [`Kernel::grad_factor_sq4`].
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(crate) fn grad_factor_sq16(&self, d2: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
+        use std::arch::x86_64::*;
+        let set1 = |a: f32| _mm512_set1_ps(a);
+        let tiny = 1e-12 * self.support_radius;
+        let r = _mm512_sqrt_ps(d2);
+        let q = _mm512_mul_ps(r, set1(self.inv_h));
+        let t = _mm512_max_ps(_mm512_sub_ps(set1(1.0), q), _mm512_setzero_ps());
+        let dw = match self.kind {
+            KernelKind::CubicSpline => {
+                let u = _mm512_max_ps(_mm512_sub_ps(set1(0.5), q), _mm512_setzero_ps());
+                _mm512_sub_ps(
+                    _mm512_mul_ps(set1(24.0), _mm512_mul_ps(u, u)),
+                    _mm512_mul_ps(set1(6.0), _mm512_mul_ps(t, t)),
+                )
+            }
+            KernelKind::WendlandC2 => _mm512_mul_ps(
+                _mm512_mul_ps(set1(-20.0), q),
+                _mm512_mul_ps(_mm512_mul_ps(t, t), t),
+            ),
+        };
+        let f = _mm512_div_ps(_mm512_mul_ps(dw, set1(self.sigma * self.inv_h)), r);
+        _mm512_maskz_mov_ps(_mm512_cmp_ps_mask::<_CMP_GT_OQ>(r, set1(tiny)), f)
+    }
+
     /// dW/dr / r at four squared distances at once, the factor of x_ij in
     /// grad W_ij ([`Kernel::grad_w`]): 0 at and beyond the support radius, and 0 for
     /// coincident points (as `grad_w`).

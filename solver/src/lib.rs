@@ -15,11 +15,15 @@ pub mod emitters;
 pub mod export;
 pub mod fluid;
 pub mod fluid_pairs;
+#[cfg(target_arch = "x86_64")]
+mod fluid_pairs_avx512;
 pub mod grid;
 pub mod kernel;
 pub mod neighbours;
 pub mod peak_rss;
 pub mod process;
+#[cfg(target_arch = "x86_64")]
+mod search_avx512;
 pub mod simulation;
 pub mod stats;
 pub mod timestep;

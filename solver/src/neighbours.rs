@@ -51,6 +51,8 @@ struct Block {
 #[derive(Debug, Default, Clone)]
 pub struct NeighbourLists {
     blocks: Vec<Block>,
+    /// Keep the four-lane search where the sixteen-lane one would run.
+    pub narrow: bool,
 }
 
 /// The density summation, done while the lists are built (the distances are at
@@ -77,6 +79,15 @@ struct Sources<'a> {
 }
 
 impl NeighbourLists {
+    /// Whether the search tests sixteen candidates at a time (AVX-512F, found
+    /// at run time; see `search_avx512.rs`) rather than four (SSE2).
+    pub fn wide(&self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return !self.narrow && crate::search_avx512::available();
+        #[cfg(not(target_arch = "x86_64"))]
+        false
+    }
+
     /// Rebuilds the lists for sorted fluid positions `x` (grid `fluid_grid` sorted on them)
     /// and boundary positions `xb`: the static ones first (grid `boundary_grid` sorted on
     /// them), then, when `moving` = (grid, offset) is given, the bodies' samples from
@@ -101,6 +112,7 @@ impl NeighbourLists {
             moving,
             h2: support_radius * support_radius,
         };
+        let wide = self.wide();
         let nblocks = x.len().div_ceil(BLOCK);
         self.blocks.resize_with(nblocks, Block::default);
         self.blocks.truncate(nblocks);
@@ -113,14 +125,20 @@ impl NeighbourLists {
                     .zip(d.rho.par_chunks_mut(BLOCK))
                     .enumerate()
                     .for_each(|(b, (block, rho))| {
-                        fill_block::<true>(block, b * BLOCK, &src, Some((kernel, mass, psi, rho)))
+                        fill_block::<true>(
+                            block,
+                            b * BLOCK,
+                            &src,
+                            Some((kernel, mass, psi, rho)),
+                            wide,
+                        )
                     });
             }
             None => self
                 .blocks
                 .par_iter_mut()
                 .enumerate()
-                .for_each(|(b, block)| fill_block::<false>(block, b * BLOCK, &src, None)),
+                .for_each(|(b, block)| fill_block::<false>(block, b * BLOCK, &src, None, wide)),
         }
     }
 
@@ -271,7 +289,7 @@ impl<'a> Hits<'a> {
 }
 
 /// Appends bits to a stream of 64-bit words.
-struct BitWriter<'a> {
+pub(crate) struct BitWriter<'a> {
     out: &'a mut Vec<u64>,
     acc: u64,
     /// Bits held in `acc`.
@@ -283,7 +301,7 @@ struct BitWriter<'a> {
 impl BitWriter<'_> {
     /// Appends the `len` (at most 64) low bits of `mask` (its other bits are 0).
     #[inline(always)]
-    fn push(&mut self, mask: u64, len: u32) {
+    pub(crate) fn push(&mut self, mask: u64, len: u32) {
         if len == 0 {
             return;
         }
@@ -321,13 +339,47 @@ impl BitWriter<'_> {
     }
 }
 
+/// A block's density inputs: kernel, mass, psi, and the block's densities.
+type BlockDensity<'a> = Option<(&'a Kernel, f32, &'a [f32], &'a mut [f32])>;
+
 /// Fills the lists (and, with `DENSITY`, the densities) of the particles of one
-/// block, from particle `lo` on.
+/// block, from particle `lo` on; `wide`: with the sixteen-lane search.
 fn fill_block<const DENSITY: bool>(
     block: &mut Block,
     lo: usize,
     src: &Sources<'_>,
-    mut density: Option<(&Kernel, f32, &[f32], &mut [f32])>,
+    density: BlockDensity<'_>,
+    wide: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is set only where the CPU has AVX-512F (`NeighbourLists::wide`).
+        return unsafe { fill_block_avx512::<DENSITY>(block, lo, src, density) };
+    }
+    let _ = wide;
+    fill_block_with::<DENSITY, false>(block, lo, src, density)
+}
+
+/// [`fill_block_with`] compiled for AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn fill_block_avx512<const DENSITY: bool>(
+    block: &mut Block,
+    lo: usize,
+    src: &Sources<'_>,
+    density: BlockDensity<'_>,
+) {
+    fill_block_with::<DENSITY, true>(block, lo, src, density)
+}
+
+/// The body of [`fill_block`], with the candidates tested four (`WIDE` false)
+/// or sixteen at a time.
+#[inline(always)]
+fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
+    block: &mut Block,
+    lo: usize,
+    src: &Sources<'_>,
+    mut density: BlockDensity<'_>,
 ) {
     let (x, xb) = (src.x, src.xb);
     let hi = (lo + BLOCK).min(x.len());
@@ -398,11 +450,11 @@ fn fill_block<const DENSITY: bool>(
                 bits.push_zeros(e - s);
             } else if (s..e).contains(&me) {
                 // Only the run holding the particle itself needs to leave it out.
-                collect_within::<DENSITY, true>(
+                run::<DENSITY, true, WIDE>(
                     xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
                 );
             } else {
-                collect_within::<DENSITY, false>(
+                run::<DENSITY, false, WIDE>(
                     xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
                 );
             }
@@ -413,7 +465,7 @@ fn fill_block<const DENSITY: bool>(
                 bits.push_zeros(e - s);
                 continue;
             }
-            collect_within::<DENSITY, false>(
+            run::<DENSITY, false, WIDE>(
                 xi,
                 src.h2,
                 xb,
@@ -427,6 +479,15 @@ fn fill_block<const DENSITY: bool>(
             );
         }
         if DENSITY && let Some((_, mass, _, rho)) = density.as_mut() {
+            #[cfg(target_arch = "x86_64")]
+            if WIDE {
+                // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
+                // which runs only where the CPU has AVX-512F.
+                unsafe {
+                    sum_f.scalar += crate::search_avx512::reduce16(sum_f.wide);
+                    sum_b.scalar += crate::search_avx512::reduce16(sum_b.wide);
+                }
+            }
             rho[i - lo] = *mass * sum_f.total() + sum_b.total();
         }
     }
@@ -438,6 +499,9 @@ fn fill_block<const DENSITY: bool>(
 struct Sum {
     #[cfg(target_arch = "x86_64")]
     lanes: std::arch::x86_64::__m128,
+    /// The sixteen-lane search's lanes.
+    #[cfg(target_arch = "x86_64")]
+    wide: std::arch::x86_64::__m512,
     scalar: f32,
 }
 
@@ -448,6 +512,9 @@ impl Default for Sum {
             // SAFETY: an SSE intrinsic on no memory.
             #[cfg(target_arch = "x86_64")]
             lanes: unsafe { std::arch::x86_64::_mm_setzero_ps() },
+            // SAFETY: all-zero bits are sixteen floats 0.0.
+            #[cfg(target_arch = "x86_64")]
+            wide: unsafe { std::mem::zeroed() },
             scalar: 0.0,
         }
     }
@@ -509,6 +576,44 @@ fn far_corners(f: Vec3, h: f32, h2: f32) -> u8 {
         | ((hy * hy + lz * lz >= reach) as u8) << 1
         | ((ly * ly + hz * hz >= reach) as u8) << 2
         | ((hy * hy + hz * hz >= reach) as u8) << 3
+}
+
+/// One candidate run, four or (`WIDE`) sixteen candidates at a time.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn run<const DENSITY: bool, const SKIP: bool, const WIDE: bool>(
+    xi: Vec3,
+    h2: f32,
+    x: &[Vec3],
+    s: u32,
+    e: u32,
+    skip: u32,
+    bits: &mut BitWriter<'_>,
+    kernel: Option<&Kernel>,
+    weight: Option<&[f32]>,
+    sum: &mut Sum,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if WIDE {
+        // SAFETY: WIDE is instantiated only inside `fill_block_avx512`, which
+        // runs only where the CPU has AVX-512F.
+        unsafe {
+            crate::search_avx512::collect_within16::<DENSITY, SKIP>(
+                xi,
+                h2,
+                x,
+                s,
+                e,
+                skip,
+                bits,
+                kernel,
+                weight,
+                &mut sum.wide,
+            )
+        };
+        return;
+    }
+    collect_within::<DENSITY, SKIP>(xi, h2, x, s, e, skip, bits, kernel, weight, sum);
 }
 
 /// Appends to `bits` one bit per candidate in `s..e` of `x`: set for those
@@ -745,8 +850,24 @@ mod tests {
         assert_eq!(lanes(z), [20.0, 21.0, 22.0, 23.0]);
     }
 
+    /// Both searches, where the CPU runs the sixteen-lane one.
     #[test]
     fn grid_search_agrees_with_brute_force() {
+        if !NeighbourLists::default().wide() {
+            eprintln!("the sixteen-lane search is not tested: this CPU has no AVX-512F");
+        }
+        for narrow in [true, false] {
+            let lists = NeighbourLists {
+                narrow,
+                ..Default::default()
+            };
+            if narrow || lists.wide() {
+                search_agrees_with_brute_force(lists);
+            }
+        }
+    }
+
+    fn search_agrees_with_brute_force(template: NeighbourLists) {
         for (seed, n, h) in [(1u64, 2000usize, 0.08f32), (7, 3000, 0.05), (42, 500, 0.3)] {
             let (lo, hi) = (Vec3::splat(-0.5), Vec3::splat(0.5));
             let mut grid = Grid::new(lo, hi, h);
@@ -768,14 +889,14 @@ mod tests {
             let mut bscratch = vec![Vec3::ZERO; xb.len()];
             permute(&mut xb, &mut bscratch, &bperm);
 
-            let mut lists = NeighbourLists::default();
+            let mut lists = template.clone();
             lists.build(&x, &grid, &xb, &bgrid, None, h, None);
             // The densities summed along, against a sum over every pair (eq. 5).
             for kind in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
                 let kernel = Kernel::new(kind, h);
                 let psi: Vec<f32> = (0..xb.len()).map(|k| 0.5 + (k % 7) as f32 * 0.1).collect();
                 let mut rho = vec![0.0f32; n];
-                let mut with = NeighbourLists::default();
+                let mut with = template.clone();
                 with.build(
                     &x,
                     &grid,

@@ -718,6 +718,7 @@ impl Simulation {
             mass: m,
             kernel,
             eps_h2: visc.eps_h2,
+            wide: nb.wide(),
         };
         f.a.par_chunks_mut(BLOCK)
             .zip(self.reaction_scratch.par_chunks_mut(objects))
