@@ -243,7 +243,11 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
                     nearest / dx
                 );
                 if nearest < 0.5 * dx {
-                    a.pairs += 1;
+                    // Counted when over the bulk bound (the nearest neighbour is
+                    // only looked up for particles past the worst so far).
+                    if compression > max_compression {
+                        a.pairs += 1;
+                    }
                     if compression > a.worst_paired {
                         a.worst_paired = compression;
                         a.worst_paired_at = at;
