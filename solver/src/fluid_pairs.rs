@@ -254,7 +254,9 @@ mod tests {
             wide: false,
         };
         assert_lanes_match_loop(&inputs, &sim.neighbours);
-        if sim.neighbours.wide() {
+        let mut sixteen = NeighbourLists::default();
+        sixteen.wide_lanes = Some(true);
+        if sixteen.wide() {
             assert_lanes_match_loop(
                 &PairInputs {
                     wide: true,
@@ -315,6 +317,7 @@ mod tests {
             wide: false,
         };
         assert_lanes_match_loop(&inputs, &lists);
+        lists.wide_lanes = Some(true);
         if lists.wide() {
             assert_lanes_match_loop(
                 &PairInputs {

@@ -152,7 +152,10 @@ impl Kernel {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     #[inline]
-    pub(crate) fn grad_factor_sq16(&self, d2: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
+    pub(crate) fn grad_factor_sq16(
+        &self,
+        d2: std::arch::x86_64::__m512,
+    ) -> std::arch::x86_64::__m512 {
         use std::arch::x86_64::*;
         let set1 = |a: f32| _mm512_set1_ps(a);
         let tiny = 1e-12 * self.support_radius;

@@ -51,8 +51,9 @@ struct Block {
 #[derive(Debug, Default, Clone)]
 pub struct NeighbourLists {
     blocks: Vec<Block>,
-    /// Keep the four-lane search where the sixteen-lane one would run.
-    pub narrow: bool,
+    /// Sixteen lanes (where the CPU has AVX-512F) or four; `None`: sixteen
+    /// only when `WCSPH_LANES=16` asks for them.
+    pub wide_lanes: Option<bool>,
 }
 
 /// The density summation, done while the lists are built (the distances are at
@@ -83,7 +84,10 @@ impl NeighbourLists {
     /// at run time; see `search_avx512.rs`) rather than four (SSE2).
     pub fn wide(&self) -> bool {
         #[cfg(target_arch = "x86_64")]
-        return !self.narrow && crate::search_avx512::available();
+        return self
+            .wide_lanes
+            .unwrap_or_else(crate::search_avx512::requested)
+            && crate::search_avx512::available();
         #[cfg(not(target_arch = "x86_64"))]
         false
     }
@@ -853,16 +857,15 @@ mod tests {
     /// Both searches, where the CPU runs the sixteen-lane one.
     #[test]
     fn grid_search_agrees_with_brute_force() {
-        if !NeighbourLists::default().wide() {
-            eprintln!("the sixteen-lane search is not tested: this CPU has no AVX-512F");
-        }
-        for narrow in [true, false] {
+        for wide in [false, true] {
             let lists = NeighbourLists {
-                narrow,
+                wide_lanes: Some(wide),
                 ..Default::default()
             };
-            if narrow || lists.wide() {
+            if lists.wide() == wide {
                 search_agrees_with_brute_force(lists);
+            } else {
+                eprintln!("the sixteen-lane search is not tested: this CPU has no AVX-512F");
             }
         }
     }

@@ -117,12 +117,15 @@ pub(crate) fn reduce16(v: __m512) -> f32 {
     _mm512_reduce_add_ps(v)
 }
 
-/// Whether this CPU runs the 16-lane search; `WCSPH_LANES=4` keeps the SSE2
-/// path (to compare the two on one machine).
+/// Whether this CPU has AVX-512F, which the 16-lane search needs.
 pub(crate) fn available() -> bool {
-    static WIDE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *WIDE.get_or_init(|| {
-        std::arch::is_x86_feature_detected!("avx512f")
-            && std::env::var("WCSPH_LANES").map_or(true, |v| v.trim() != "4")
-    })
+    static HAS: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *HAS.get_or_init(|| std::arch::is_x86_feature_detected!("avx512f"))
+}
+
+/// Whether `WCSPH_LANES=16` asks for the sixteen lanes (they are opt-in: see
+/// README, Benchmark).
+pub(crate) fn requested() -> bool {
+    static ASKED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ASKED.get_or_init(|| std::env::var("WCSPH_LANES").is_ok_and(|v| v.trim() == "16"))
 }
