@@ -1,6 +1,6 @@
 //! The pressure pass's fluid-fluid sums (eq. 7, viscosity eq. 9, the Shepard
 //! sums of the boundary damping) sixteen neighbours at a time in AVX-512 lanes,
-//! with gathers, where the CPU has AVX-512F; the same formulas as
+//! with gathers, with the search's opt-in sixteen lanes; the same formulas as
 //! `fluid_pairs::sums4`, with a masked last group instead of a scalar rest.
 
 use std::arch::x86_64::*;

@@ -1,8 +1,9 @@
 //! The neighbour search's candidate test sixteen candidates at a time in
-//! AVX-512 lanes, for CPUs that have AVX-512F (detected at run time; the SSE2
-//! path of `neighbours.rs`, four at a time, runs everywhere else). The same
-//! test and the same density summation (eq. 5), only wider: a run of 24
-//! candidates is two masked groups instead of six groups and a scalar rest.
+//! AVX-512 lanes, opt-in (`WCSPH_LANES=16`) on CPUs that have AVX-512F
+//! (detected at run time; the SSE2 path of `neighbours.rs`, four at a time,
+//! runs otherwise). The same test and the same density summation (eq. 5), only
+//! wider: a run of 24 candidates is two masked groups instead of six groups and
+//! a scalar rest.
 
 use std::arch::x86_64::*;
 
