@@ -158,6 +158,35 @@ pub fn measure(
     })
 }
 
+/// The CPU the figures come from (its model name, family and model number from
+/// `/proc/cpuinfo`) and the lanes the search and the pressure pass use: hosts
+/// differ between sessions, so figures compare only within one host.
+fn machine() -> String {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        info.lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    };
+    let cpu = match (field("model name"), field("cpu family"), field("model")) {
+        (Some(name), Some(family), Some(model)) => {
+            format!("{name} (family {family}, model {model})")
+        }
+        (Some(name), _, _) => name,
+        _ => "CPU unknown (no /proc/cpuinfo)".to_string(),
+    };
+    let lanes = if crate::neighbours::NeighbourLists::default().wide() {
+        "sixteen AVX-512 lanes"
+    } else {
+        "four SSE2 lanes (WCSPH_LANES=4, or no AVX-512F)"
+    };
+    format!(
+        "machine: {cpu}, {} logical CPUs; {lanes}",
+        std::thread::available_parallelism().map_or(0, |n| n.get())
+    )
+}
+
 /// Runs and prints the whole benchmark; each configuration is measured `repeat`
 /// times and the fastest run is kept (the machine may be shared).
 pub fn run(
@@ -170,6 +199,7 @@ pub fn run(
     println!(
         "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on, boundary pressure {boundary_pressure:?}), {steps} steps after 20 warm-up steps, best of {repeat}"
     );
+    println!("{}", machine());
     println!(
         "{:>8} {:>8} {:>7} {:>12} {:>10}  {:<58} {:>8} {:>8}",
         "fluid",

@@ -1,6 +1,6 @@
 //! The pressure pass's fluid-fluid sums (eq. 7, viscosity eq. 9, the Shepard
 //! sums of the boundary damping) sixteen neighbours at a time in AVX-512 lanes,
-//! with gathers, with the search's opt-in sixteen lanes; the same formulas as
+//! with gathers, with the search's sixteen lanes; the same formulas as
 //! `fluid_pairs::sums4`, with a masked last group instead of a scalar rest.
 
 use std::arch::x86_64::*;
@@ -8,12 +8,7 @@ use std::arch::x86_64::*;
 use glam::Vec3;
 
 use crate::fluid_pairs::{PairInputs, PairSums};
-
-/// Lane mask of the first `n` (at most 16) lanes.
-#[inline(always)]
-fn first(n: usize) -> u16 {
-    if n >= 16 { u16::MAX } else { (1u16 << n) - 1 }
-}
+use crate::search_avx512::first;
 
 /// Adds the sums over `neighbours` of particle `i` to `out`.
 #[target_feature(enable = "avx512f")]

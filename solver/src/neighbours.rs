@@ -52,7 +52,7 @@ struct Block {
 pub struct NeighbourLists {
     blocks: Vec<Block>,
     /// Sixteen lanes (where the CPU has AVX-512F) or four; `None`: sixteen
-    /// only when `WCSPH_LANES=16` asks for them.
+    /// unless `WCSPH_LANES=4` asks for four.
     pub wide_lanes: Option<bool>,
 }
 
@@ -225,6 +225,16 @@ impl<'a> Hits<'a> {
     /// neighbour.
     #[inline(always)]
     pub fn words(self, mut f: impl FnMut(u32, u64)) {
+        self.scan(|c, w| {
+            f(c, w);
+            false
+        });
+    }
+
+    /// `words`, stopping at the first stretch for which `f` returns true;
+    /// returns whether it stopped.
+    #[inline(always)]
+    fn scan(self, mut f: impl FnMut(u32, u64) -> bool) -> bool {
         let mut pos = self.pos as usize;
         for &(s, e) in self.ranges {
             let mut c = s;
@@ -234,7 +244,9 @@ impl<'a> Hits<'a> {
                 let at = pos / 8;
                 let word = u64::from_le_bytes(self.bytes[at..at + 8].try_into().unwrap());
                 let take = (e - c).min(56);
-                f(c, (word >> (pos % 8)) & ((1u64 << take) - 1));
+                if f(c, (word >> (pos % 8)) & ((1u64 << take) - 1)) {
+                    return true;
+                }
                 c += take;
                 pos += take as usize;
                 if c >= e {
@@ -242,6 +254,7 @@ impl<'a> Hits<'a> {
                 }
             }
         }
+        false
     }
 
     /// Calls `f` with each neighbour, range by range in increasing order.
@@ -258,30 +271,14 @@ impl<'a> Hits<'a> {
     /// How many neighbours.
     pub fn count(self) -> usize {
         let mut n = 0;
-        self.each(|_| n += 1);
+        self.words(|_, w| n += w.count_ones() as usize);
         n
     }
 
     /// Whether there is any neighbour.
     #[inline(always)]
     pub fn any(self) -> bool {
-        let mut pos = self.pos as usize;
-        self.ranges.iter().any(|&(s, e)| {
-            let mut c = s;
-            loop {
-                let at = pos / 8;
-                let word = u64::from_le_bytes(self.bytes[at..at + 8].try_into().unwrap());
-                let take = (e - c).min(56);
-                if (word >> (pos % 8)) & ((1u64 << take) - 1) != 0 {
-                    return true;
-                }
-                c += take;
-                pos += take as usize;
-                if c >= e {
-                    return false;
-                }
-            }
-        })
+        self.scan(|_, w| w != 0)
     }
 
     /// The neighbours as a vector (for diagnostics and tests).

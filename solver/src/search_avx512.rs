@@ -1,7 +1,7 @@
 //! The neighbour search's candidate test sixteen candidates at a time in
-//! AVX-512 lanes, opt-in (`WCSPH_LANES=16`) on CPUs that have AVX-512F
-//! (detected at run time; the SSE2 path of `neighbours.rs`, four at a time,
-//! runs otherwise). The same test and the same density summation (eq. 5), only
+//! AVX-512 lanes on CPUs that have AVX-512F (detected at run time; the SSE2
+//! path of `neighbours.rs`, four at a time, runs otherwise or with
+//! `WCSPH_LANES=4`). The same test and the same density summation (eq. 5), only
 //! wider: a run of 24 candidates is two masked groups instead of six groups and
 //! a scalar rest.
 
@@ -14,7 +14,7 @@ use crate::neighbours::BitWriter;
 
 /// Lane mask of the first `n` (at most 16) lanes.
 #[inline(always)]
-fn first(n: usize) -> u16 {
+pub(crate) fn first(n: usize) -> u16 {
     if n >= 16 { u16::MAX } else { (1u16 << n) - 1 }
 }
 
@@ -124,9 +124,23 @@ pub(crate) fn available() -> bool {
     *HAS.get_or_init(|| std::arch::is_x86_feature_detected!("avx512f"))
 }
 
-/// Whether `WCSPH_LANES=16` asks for the sixteen lanes (they are opt-in: see
-/// README, Benchmark).
+/// Whether the sixteen lanes are wanted: yes unless `WCSPH_LANES=4` asks for
+/// the four SSE2 lanes (a benchmarking switch; README, Benchmark). Any other
+/// value is reported once and means sixteen.
 pub(crate) fn requested() -> bool {
     static ASKED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ASKED.get_or_init(|| std::env::var("WCSPH_LANES").is_ok_and(|v| v.trim() == "16"))
+    *ASKED.get_or_init(|| match std::env::var("WCSPH_LANES") {
+        Err(_) => true,
+        Ok(v) => match v.trim() {
+            "16" => true,
+            "4" => false,
+            other => {
+                eprintln!(
+                    "warning: WCSPH_LANES={other:?} is neither 4 nor 16; using sixteen lanes \
+                     (set WCSPH_LANES=4 for the SSE2 path)"
+                );
+                true
+            }
+        },
+    })
 }

@@ -54,9 +54,13 @@ struct Outcome {
     worst_mean_compression: f64,
     /// Largest (E_kin + E_pot) - E(0), as a fraction of the energy gravity released by then.
     worst_energy_gain: f64,
+    /// The largest pressure of a single particle (reported, not asserted: a
+    /// spike that moves with rounding, 2.5-3.7 rho0 g H in the 2 m column when its
+    /// height changes by 0.1 mm).
     max_pressure: f32,
-    /// The largest pressure in the second half of the run.
-    max_pressure_late: f32,
+    /// Per frame: the time and the mean pressure of the bottom layer (the fluid
+    /// particles within a spacing of the floor), Pa.
+    bottom_pressure: Vec<(f64, f64)>,
     frames: usize,
 }
 
@@ -74,7 +78,7 @@ fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcom
         worst_mean_compression: 0.0,
         worst_energy_gain: f64::MIN,
         max_pressure: 0.0,
-        max_pressure_late: 0.0,
+        bottom_pressure: Vec::new(),
         frames: 0,
     };
     let eps = 0.25 * scene.spacing as f32;
@@ -118,15 +122,18 @@ fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcom
         );
         let rho0 = sim.params.rho0;
         let mut mean = 0.0;
-        let late = sim.t > 0.5 * duration;
-        for &rho in &sim.fluid.rho {
+        let (mut bottom, mut n_bottom) = (0.0, 0usize);
+        for (&rho, x) in sim.fluid.rho.iter().zip(&sim.fluid.x) {
             let p = sim.params.pressure(rho);
             out.max_pressure = out.max_pressure.max(p);
-            if late {
-                out.max_pressure_late = out.max_pressure_late.max(p);
+            if (x.y as f64) < scene.spacing {
+                bottom += p as f64;
+                n_bottom += 1;
             }
             mean += ((rho - rho0) / rho0).max(0.0) as f64;
         }
+        out.bottom_pressure
+            .push((sim.t, bottom / n_bottom.max(1) as f64));
         mean /= sim.fluid.len() as f64;
         out.worst_mean_compression = out.worst_mean_compression.max(mean);
         assert!(
@@ -200,33 +207,44 @@ fn column_stays_bounded(spacing: f64, duration: f64) {
     // that c0 = 10 v_max aims at), any particle within 20 % (a fifth of the
     // blow-up guard: single particles at the floor's edges read several times the mean).
     let o = watch(&c, duration, 0.20, 0.02);
-    let p_bottom = 1000.0 * 9.81 * 2.0;
+    // The bottom layer's centres are half a spacing above the floor.
+    let p_bottom = 1000.0 * 9.81 * (2.0 - 0.5 * spacing);
+    let peak = o.bottom_pressure.iter().map(|b| b.1).fold(0.0, f64::max);
+    let late: Vec<f64> = o
+        .bottom_pressure
+        .iter()
+        .filter(|b| b.0 > 0.5 * duration)
+        .map(|b| b.1)
+        .collect();
+    let settled = late.iter().sum::<f64>() / late.len() as f64;
     println!(
-        "2 m column, spacing {spacing}, {duration} s: worst compression {:.2} % (mean {:.2} %), largest pressure {:.0} Pa \
-         ({:.2} rho0 g H; {:.2} in the second half), largest energy gain {:+.3}",
+        "2 m column, spacing {spacing}, {duration} s: worst compression {:.2} % (mean {:.2} %); bottom layer's \
+         pressure: peak {:.2} rho0 g H, {:.3} on average over the second half; one particle's largest {:.2}; \
+         largest energy gain {:+.3}",
         100.0 * o.worst_compression,
         100.0 * o.worst_mean_compression,
-        o.max_pressure,
+        peak / p_bottom,
+        settled / p_bottom,
         o.max_pressure as f64 / p_bottom,
-        o.max_pressure_late as f64 / p_bottom,
         o.worst_energy_gain
     );
-    // The bottom carries rho0 g H. Released at rest density, the column takes its
-    // weight as a suddenly applied load, which an elastic column answers with up to
-    // twice the static pressure (the dynamic load factor of a step load is 2). In
-    // the second half, the ringing decayed, within 1.5 rho0 g H: the particles in
-    // the floor's corners, a spacing from two walls and the floor, read up to 1.41
-    // times the layer's rho0 g H (measured at spacing 0.04: 1.31-1.41). While it
-    // rings, 2 x 1.5 = 3 rho0 g H (measured: 2.37-2.73).
+    // Released at rest density, the column takes its weight as a suddenly applied
+    // load, which an elastic column answers with twice the static pressure at its
+    // foot (the dynamic load factor of a step load is 2); a lattice three particles
+    // wide overshoots a step front further (dispersion): within 2.5 times. Measured
+    // at spacing 0.04: 2.24, the same to two digits with four or sixteen lanes and
+    // with the column's height changed by up to 0.5 mm, where one particle's
+    // largest pressure moved between 2.4 and 3.7.
     assert!(
-        (o.max_pressure as f64) < 3.0 * p_bottom,
-        "pressure {:.0} Pa against rho0 g H = {p_bottom:.0} Pa",
-        o.max_pressure
+        peak < 2.5 * p_bottom,
+        "the bottom layer's pressure peaked at {peak:.0} Pa against rho0 g H = {p_bottom:.0} Pa"
     );
+    // The ringing decays about the hydrostatic state: over the second half, the
+    // bottom layer carries rho0 g (H - dx/2) within 10 % (measured 0.96-1.01).
     assert!(
-        (o.max_pressure_late as f64) < 1.5 * p_bottom,
-        "pressure {:.0} Pa in the second half against rho0 g H = {p_bottom:.0} Pa",
-        o.max_pressure_late
+        (settled / p_bottom - 1.0).abs() < 0.10,
+        "the bottom layer's pressure averaged {settled:.0} Pa over the second half \
+         against rho0 g H = {p_bottom:.0} Pa"
     );
     assert!(
         o.worst_energy_gain < 0.02,
