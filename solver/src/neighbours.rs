@@ -354,11 +354,27 @@ fn fill_block<const DENSITY: bool>(
 ) {
     #[cfg(target_arch = "x86_64")]
     if wide {
-        // SAFETY: `wide` is set only where the CPU has AVX-512F (`NeighbourLists::wide`).
-        return unsafe { fill_block_avx512::<DENSITY>(block, lo, src, density) };
+        thread_local! {
+            // Per thread, kept between steps: the buffers only grow.
+            static CELLS: std::cell::RefCell<Cells> = Default::default();
+        }
+        return CELLS.with_borrow_mut(|cells| {
+            // SAFETY: `wide` is set only where the CPU has AVX-512F (`NeighbourLists::wide`).
+            unsafe { fill_block_avx512::<DENSITY>(block, lo, src, density, cells) }
+        });
     }
     let _ = wide;
-    fill_block_with::<DENSITY, false>(block, lo, src, density)
+    fill_block_with::<DENSITY, false>(block, lo, src, density, &mut Cells::default())
+}
+
+/// The sixteen-lane search's gathered candidates of the current cell: fluid and
+/// boundary (empty for the four-lane search, which reads them in place).
+#[derive(Debug, Default)]
+struct Cells {
+    #[cfg(target_arch = "x86_64")]
+    fluid: crate::search_avx512::CellCandidates,
+    #[cfg(target_arch = "x86_64")]
+    boundary: crate::search_avx512::CellCandidates,
 }
 
 /// [`fill_block_with`] compiled for AVX-512F.
@@ -369,8 +385,9 @@ fn fill_block_avx512<const DENSITY: bool>(
     lo: usize,
     src: &Sources<'_>,
     density: BlockDensity<'_>,
+    cells: &mut Cells,
 ) {
-    fill_block_with::<DENSITY, true>(block, lo, src, density)
+    fill_block_with::<DENSITY, true>(block, lo, src, density, cells)
 }
 
 /// The body of [`fill_block`], with the candidates tested four (`WIDE` false)
@@ -381,7 +398,9 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
     lo: usize,
     src: &Sources<'_>,
     mut density: BlockDensity<'_>,
+    cells: &mut Cells,
 ) {
+    let _ = &cells;
     let (x, xb) = (src.x, src.xb);
     let hi = (lo + BLOCK).min(x.len());
     block.start.clear();
@@ -431,6 +450,16 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
             });
             block.ranges.extend_from_slice(&fr[..nf]);
             block.ranges.extend_from_slice(&br[..nbr]);
+            #[cfg(target_arch = "x86_64")]
+            if WIDE {
+                let psi = density.as_ref().map(|d| d.2);
+                // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
+                // which runs only where the CPU has AVX-512F.
+                unsafe {
+                    cells.fluid.fill(x, &fr[..nf], None);
+                    cells.boundary.fill(xb, &br[..nbr], psi);
+                }
+            }
         }
         block.start.push(bits.total);
         block.group.push((block.groups.len() - 1) as u16);
@@ -445,39 +474,73 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
         let mut sum_f = Sum::default();
         let mut sum_b = Sum::default();
         let kernel = density.as_ref().map(|d| d.0);
-        let far = far_corners(xi - cell_min, h, src.h2);
-        for (&(s, e), &corner) in fr[..nf].iter().zip(&corner_f) {
-            if corner & far != 0 {
-                bits.push_zeros(e - s);
-            } else if (s..e).contains(&me) {
-                // Only the run holding the particle itself needs to leave it out.
-                run::<DENSITY, true, WIDE>(
-                    xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
+        #[cfg(target_arch = "x86_64")]
+        if WIDE {
+            use crate::search_avx512::{CellCandidates, collect_cell16};
+            let me_at = CellCandidates::position(&fr[..nf], me);
+            let weighted = density.is_some();
+            // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
+            // which runs only where the CPU has AVX-512F.
+            unsafe {
+                collect_cell16::<DENSITY>(
+                    xi,
+                    src.h2,
+                    &cells.fluid,
+                    me_at,
+                    &mut bits,
+                    kernel,
+                    false,
+                    &mut sum_f.wide,
                 );
-            } else {
-                run::<DENSITY, false, WIDE>(
-                    xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
+                collect_cell16::<DENSITY>(
+                    xi,
+                    src.h2,
+                    &cells.boundary,
+                    usize::MAX,
+                    &mut bits,
+                    kernel,
+                    weighted,
+                    &mut sum_b.wide,
                 );
             }
         }
-        let psi = density.as_ref().map(|d| d.2);
-        for (&(s, e), &corner) in br[..nbr].iter().zip(&corner_b) {
-            if corner & far != 0 {
-                bits.push_zeros(e - s);
-                continue;
+        if !WIDE {
+            // Four lanes: the runs are tested in place, and the corner runs out
+            // of the particle's reach are skipped.
+            let far = far_corners(xi - cell_min, h, src.h2);
+            for (&(s, e), &corner) in fr[..nf].iter().zip(&corner_f) {
+                if corner & far != 0 {
+                    bits.push_zeros(e - s);
+                } else if (s..e).contains(&me) {
+                    // Only the run holding the particle itself needs to leave it out.
+                    collect_within::<DENSITY, true>(
+                        xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
+                    );
+                } else {
+                    collect_within::<DENSITY, false>(
+                        xi, src.h2, x, s, e, me, &mut bits, kernel, None, &mut sum_f,
+                    );
+                }
             }
-            run::<DENSITY, false, WIDE>(
-                xi,
-                src.h2,
-                xb,
-                s,
-                e,
-                u32::MAX,
-                &mut bits,
-                kernel,
-                psi,
-                &mut sum_b,
-            );
+            let psi = density.as_ref().map(|d| d.2);
+            for (&(s, e), &corner) in br[..nbr].iter().zip(&corner_b) {
+                if corner & far != 0 {
+                    bits.push_zeros(e - s);
+                    continue;
+                }
+                collect_within::<DENSITY, false>(
+                    xi,
+                    src.h2,
+                    xb,
+                    s,
+                    e,
+                    u32::MAX,
+                    &mut bits,
+                    kernel,
+                    psi,
+                    &mut sum_b,
+                );
+            }
         }
         if DENSITY && let Some((_, mass, _, rho)) = density.as_mut() {
             #[cfg(target_arch = "x86_64")]
@@ -577,44 +640,6 @@ fn far_corners(f: Vec3, h: f32, h2: f32) -> u8 {
         | ((hy * hy + lz * lz >= reach) as u8) << 1
         | ((ly * ly + hz * hz >= reach) as u8) << 2
         | ((hy * hy + hz * hz >= reach) as u8) << 3
-}
-
-/// One candidate run, four or (`WIDE`) sixteen candidates at a time.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn run<const DENSITY: bool, const SKIP: bool, const WIDE: bool>(
-    xi: Vec3,
-    h2: f32,
-    x: &[Vec3],
-    s: u32,
-    e: u32,
-    skip: u32,
-    bits: &mut BitWriter<'_>,
-    kernel: Option<&Kernel>,
-    weight: Option<&[f32]>,
-    sum: &mut Sum,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if WIDE {
-        // SAFETY: WIDE is instantiated only inside `fill_block_avx512`, which
-        // runs only where the CPU has AVX-512F.
-        unsafe {
-            crate::search_avx512::collect_within16::<DENSITY, SKIP>(
-                xi,
-                h2,
-                x,
-                s,
-                e,
-                skip,
-                bits,
-                kernel,
-                weight,
-                &mut sum.wide,
-            )
-        };
-        return;
-    }
-    collect_within::<DENSITY, SKIP>(xi, h2, x, s, e, skip, bits, kernel, weight, sum);
 }
 
 /// Appends to `bits` one bit per candidate in `s..e` of `x`: set for those

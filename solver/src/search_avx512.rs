@@ -2,8 +2,9 @@
 //! AVX-512 lanes on CPUs that have AVX-512F (detected at run time; the SSE2
 //! path of `neighbours.rs`, four at a time, runs otherwise or with
 //! `WCSPH_LANES=4`). The same test and the same density summation (eq. 5), only
-//! wider: a run of 24 candidates is two masked groups instead of six groups and
-//! a scalar rest.
+//! wider, over each cell's candidates gathered once for all its particles
+//! ([`CellCandidates`]): about 14 sixteens per particle for the 27 cells around
+//! it, where the runs tested in place take 18 masked ones.
 
 use std::arch::x86_64::*;
 
@@ -49,65 +50,137 @@ fn load16(c: &[Vec3]) -> (__m512, __m512, __m512) {
     }
 }
 
-/// The 16-lane form of `neighbours::collect_within`: appends to `bits` one bit
-/// per candidate in `s..e` of `x`, set for those closer than sqrt(h2) to `xi`
-/// (with `SKIP`, except `skip`), and with `DENSITY` adds their W (times
-/// `weight`) to the lanes of `sum`.
+/// A point far out of any support: the padding of [`CellCandidates`] (its
+/// squared distance, about 3e30, stays finite in f32 and its W is 0).
+const FAR: f32 = 1e15;
+
+/// One cell's candidates for the sixteen-lane search: the concatenation of its
+/// runs as x, y, z arrays (and the weights psi of boundary samples), padded to a
+/// whole number of sixteens with points out of reach. The particles of a cell
+/// share their runs, so they are gathered once per cell; each particle then
+/// tests them with three plain loads per sixteen, and sixteens span the runs'
+/// ends (a run of 24 is a sixteen and a half, not two). The order is the runs'
+/// order, so the bits are those of testing run by run.
+#[derive(Debug, Default)]
+pub(crate) struct CellCandidates {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    w: Vec<f32>,
+    /// Candidates before the padding.
+    len: usize,
+}
+
+impl CellCandidates {
+    /// Gathers `points[s..e]` of each run (and `weights[s..e]`, when given),
+    /// sixteen points at a time through the transposing [`load16`].
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn fill(&mut self, points: &[Vec3], runs: &[(u32, u32)], weights: Option<&[f32]>) {
+        let len: usize = runs.iter().map(|&(s, e)| (e - s) as usize).sum();
+        let padded = len.div_ceil(16) * 16;
+        // Room for a whole sixteen written at the last run's last point (the
+        // arrays only grow; what lies past `padded` is never read).
+        for a in [&mut self.x, &mut self.y, &mut self.z, &mut self.w] {
+            if a.len() < padded + 16 {
+                a.resize(padded + 16, 0.0);
+            }
+        }
+        let mut at = 0;
+        for &(s, e) in runs {
+            let (s, e) = (s as usize, e as usize);
+            for (k, chunk) in points[s..e].chunks(16).enumerate() {
+                let (px, py, pz) = load16(chunk);
+                let to = at + 16 * k;
+                // SAFETY: to + 16 <= len + 16 <= the arrays' length (`to` is
+                // below `len`); lanes past the chunk are overwritten by the next
+                // run or set to the padding below.
+                unsafe {
+                    _mm512_storeu_ps(self.x.as_mut_ptr().add(to), px);
+                    _mm512_storeu_ps(self.y.as_mut_ptr().add(to), py);
+                    _mm512_storeu_ps(self.z.as_mut_ptr().add(to), pz);
+                }
+            }
+            if let Some(w) = weights {
+                self.w[at..at + e - s].copy_from_slice(&w[s..e]);
+            }
+            at += e - s;
+        }
+        for a in [&mut self.x, &mut self.y, &mut self.z] {
+            a[len..padded].fill(FAR);
+        }
+        self.w[len..padded].fill(0.0);
+        self.len = len;
+    }
+
+    /// Where candidate `j` (an index into the points) sits among them, if one
+    /// of `runs` (those `fill` was given) holds it; `usize::MAX` otherwise.
+    pub(crate) fn position(runs: &[(u32, u32)], j: u32) -> usize {
+        let mut at = 0;
+        for &(s, e) in runs {
+            if (s..e).contains(&j) {
+                return at + (j - s) as usize;
+            }
+            at += (e - s) as usize;
+        }
+        usize::MAX
+    }
+}
+
+/// Appends to `bits` one bit per candidate of `c`, set for those closer than
+/// sqrt(h2) to `xi` (except the one at position `skip`), and with `DENSITY` adds
+/// their W (times their weights, with `weighted`) to the lanes of `sum`, the
+/// candidate at `skip` included (the particle's own W(0)).
 #[allow(clippy::too_many_arguments)]
 #[target_feature(enable = "avx512f")]
 #[inline]
-pub(crate) fn collect_within16<const DENSITY: bool, const SKIP: bool>(
+pub(crate) fn collect_cell16<const DENSITY: bool>(
     xi: Vec3,
     h2: f32,
-    x: &[Vec3],
-    s: u32,
-    e: u32,
-    skip: u32,
+    c: &CellCandidates,
+    skip: usize,
     bits: &mut BitWriter<'_>,
     kernel: Option<&Kernel>,
-    weight: Option<&[f32]>,
+    weighted: bool,
     sum: &mut __m512,
 ) {
-    let run = &x[s as usize..e as usize];
     let (cx, cy, cz) = (
         _mm512_set1_ps(xi.x),
         _mm512_set1_ps(xi.y),
         _mm512_set1_ps(xi.z),
     );
     let reach = _mm512_set1_ps(h2);
-    let mut base = s;
-    // Groups of sixteen, the last one masked. (Splitting off the whole groups
-    // for unmasked loads measured slower, in the next pass as well.)
-    for chunk in run.chunks(16) {
-        let n = chunk.len();
-        let valid = first(n);
-        let (px, py, pz) = load16(chunk);
+    let mut k = 0;
+    while k < c.len {
+        // SAFETY: the arrays are padded to a multiple of 16 past `len`, so
+        // k + 16 <= their length (the weights' too).
+        let (px, py, pz) = unsafe {
+            (
+                _mm512_loadu_ps(c.x.as_ptr().add(k)),
+                _mm512_loadu_ps(c.y.as_ptr().add(k)),
+                _mm512_loadu_ps(c.z.as_ptr().add(k)),
+            )
+        };
         let dx = _mm512_sub_ps(px, cx);
         let dy = _mm512_sub_ps(py, cy);
         let dz = _mm512_sub_ps(pz, cz);
         let d2 = _mm512_fmadd_ps(dx, dx, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dz, dz)));
-        let mut mask = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(valid, d2, reach) as u32;
+        let mut mask = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(d2, reach) as u32;
         if DENSITY
             && mask != 0
             && let Some(kernel) = kernel
         {
-            let w = kernel.w_sq16(d2);
-            let w = match weight {
-                Some(wt) => {
-                    let g = &wt[base as usize..base as usize + n];
-                    // SAFETY: reads the n unmasked lanes, the n floats of `g`.
-                    _mm512_mul_ps(w, unsafe { _mm512_maskz_loadu_ps(valid, g.as_ptr()) })
-                }
-                None => w,
-            };
-            // Only the candidates' lanes: the others hold points at the origin.
-            *sum = _mm512_mask_add_ps(*sum, valid, *sum, w);
+            let mut w = kernel.w_sq16(d2);
+            if weighted {
+                // SAFETY: as above.
+                w = _mm512_mul_ps(w, unsafe { _mm512_loadu_ps(c.w.as_ptr().add(k)) });
+            }
+            *sum = _mm512_add_ps(*sum, w);
         }
-        if SKIP && skip.wrapping_sub(base) < 16 {
-            mask &= !(1 << (skip - base));
+        if skip.wrapping_sub(k) < 16 {
+            mask &= !(1 << (skip - k));
         }
-        bits.push(mask as u64, n as u32);
-        base += n as u32;
+        bits.push(mask as u64, (c.len - k).min(16) as u32);
+        k += 16;
     }
 }
 
