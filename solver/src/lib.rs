@@ -13,6 +13,8 @@ pub mod coupling;
 pub mod effects;
 pub mod emitters;
 pub mod export;
+#[cfg(target_arch = "x86_64")]
+mod extrapolation_avx512;
 pub mod fluid;
 pub mod fluid_pairs;
 #[cfg(target_arch = "x86_64")]

@@ -456,8 +456,8 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
                 // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
                 // which runs only where the CPU has AVX-512F.
                 unsafe {
-                    cells.fluid.fill(x, &fr[..nf], None);
-                    cells.boundary.fill(xb, &br[..nbr], psi);
+                    cells.fluid.fill(x, &fr[..nf], &[]);
+                    cells.boundary.fill(xb, &br[..nbr], psi.as_slice());
                 }
             }
         }

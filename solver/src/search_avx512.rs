@@ -55,7 +55,8 @@ fn load16(c: &[Vec3]) -> (__m512, __m512, __m512) {
 const FAR: f32 = 1e15;
 
 /// One cell's candidates for the sixteen-lane search: the concatenation of its
-/// runs as x, y, z arrays (and the weights psi of boundary samples), padded to a
+/// runs as x, y, z arrays (and up to two per-point weights: the search's psi of
+/// boundary samples, the extrapolation's p / rho^2 and rho), padded to a
 /// whole number of sixteens with points out of reach. The particles of a cell
 /// share their runs, so they are gathered once per cell; each particle then
 /// tests them with three plain loads per sixteen, and sixteens span the runs'
@@ -66,21 +67,43 @@ pub(crate) struct CellCandidates {
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
-    w: Vec<f32>,
+    w: [Vec<f32>; 2],
     /// Candidates before the padding.
-    len: usize,
+    pub(crate) len: usize,
 }
 
 impl CellCandidates {
-    /// Gathers `points[s..e]` of each run (and `weights[s..e]`, when given),
-    /// sixteen points at a time through the transposing [`load16`].
+    /// The x, y, z lanes and the weights of the sixteen candidates from `k`
+    /// (a multiple of 16 below `len`).
     #[target_feature(enable = "avx512f")]
-    pub(crate) fn fill(&mut self, points: &[Vec3], runs: &[(u32, u32)], weights: Option<&[f32]>) {
+    #[inline]
+    pub(crate) fn load(&self, k: usize) -> [__m512; 5] {
+        debug_assert!(k.is_multiple_of(16) && k < self.len);
+        // SAFETY: the arrays are padded to a multiple of 16 past `len`, so
+        // k + 16 <= their length (the weights' too, zeros where not filled).
+        unsafe {
+            [
+                _mm512_loadu_ps(self.x.as_ptr().add(k)),
+                _mm512_loadu_ps(self.y.as_ptr().add(k)),
+                _mm512_loadu_ps(self.z.as_ptr().add(k)),
+                _mm512_loadu_ps(self.w[0].as_ptr().add(k)),
+                _mm512_loadu_ps(self.w[1].as_ptr().add(k)),
+            ]
+        }
+    }
+}
+
+impl CellCandidates {
+    /// Gathers `points[s..e]` of each run (and `weights[t][s..e]`), sixteen
+    /// points at a time through the transposing [`load16`].
+    #[target_feature(enable = "avx512f")]
+    pub(crate) fn fill(&mut self, points: &[Vec3], runs: &[(u32, u32)], weights: &[&[f32]]) {
         let len: usize = runs.iter().map(|&(s, e)| (e - s) as usize).sum();
         let padded = len.div_ceil(16) * 16;
         // Room for a whole sixteen written at the last run's last point (the
         // arrays only grow; what lies past `padded` is never read).
-        for a in [&mut self.x, &mut self.y, &mut self.z, &mut self.w] {
+        let [w0, w1] = &mut self.w;
+        for a in [&mut self.x, &mut self.y, &mut self.z, w0, w1] {
             if a.len() < padded + 16 {
                 a.resize(padded + 16, 0.0);
             }
@@ -100,15 +123,17 @@ impl CellCandidates {
                     _mm512_storeu_ps(self.z.as_mut_ptr().add(to), pz);
                 }
             }
-            if let Some(w) = weights {
-                self.w[at..at + e - s].copy_from_slice(&w[s..e]);
+            for (to, from) in self.w.iter_mut().zip(weights) {
+                to[at..at + e - s].copy_from_slice(&from[s..e]);
             }
             at += e - s;
         }
         for a in [&mut self.x, &mut self.y, &mut self.z] {
             a[len..padded].fill(FAR);
         }
-        self.w[len..padded].fill(0.0);
+        for w in &mut self.w {
+            w[len..padded].fill(0.0);
+        }
         self.len = len;
     }
 
@@ -172,7 +197,7 @@ pub(crate) fn collect_cell16<const DENSITY: bool>(
             let mut w = kernel.w_sq16(d2);
             if weighted {
                 // SAFETY: as above.
-                w = _mm512_mul_ps(w, unsafe { _mm512_loadu_ps(c.w.as_ptr().add(k)) });
+                w = _mm512_mul_ps(w, unsafe { _mm512_loadu_ps(c.w[0].as_ptr().add(k)) });
             }
             *sum = _mm512_add_ps(*sum, w);
         }

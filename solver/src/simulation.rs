@@ -634,6 +634,34 @@ impl Simulation {
         let (kernel, params, grid) = (&self.kernel, &self.params, &self.grid);
         let h2 = kernel.support_radius2();
         let inv_rho02 = 1.0 / (params.rho0 * params.rho0);
+        #[cfg(target_arch = "x86_64")]
+        if self.neighbours.wide() {
+            use crate::extrapolation_avx512::{FluidState, extrapolate16};
+            use crate::search_avx512::CellCandidates;
+            thread_local! {
+                // Per thread, kept between steps: the buffers only grow.
+                static CELLS: std::cell::RefCell<CellCandidates> = Default::default();
+            }
+            let fluid = FluidState {
+                x,
+                dp: &self.fluid.p_over_rho2,
+                rho,
+                grid,
+                kernel,
+                gravity: params.gravity,
+                inv_rho02,
+            };
+            self.boundary_dp
+                .par_chunks_mut(256)
+                .zip(b.x.par_chunks(256))
+                .for_each(|(out, xb)| {
+                    CELLS.with_borrow_mut(|cells| {
+                        // SAFETY: `wide` holds only where the CPU has AVX-512F.
+                        unsafe { extrapolate16(xb, &fluid, out, cells) }
+                    })
+                });
+            return;
+        }
         self.boundary_dp
             .par_iter_mut()
             .enumerate()
