@@ -89,9 +89,9 @@ pub(crate) fn sums16<const VISCOSITY: bool, const SHEPARD: bool>(
                         _mm512_mul_ps(_mm512_sub_ps(viz, vjz), dz),
                     ),
                 );
-                let t = _mm512_div_ps(
+                let t = _mm512_mul_ps(
                     _mm512_mul_ps(_mm512_mul_ps(g, m), dot),
-                    _mm512_mul_ps(rho_j, _mm512_add_ps(r2, eps)),
+                    reciprocal16(_mm512_mul_ps(rho_j, _mm512_add_ps(r2, eps))),
                 );
                 lx = _mm512_fmadd_ps(dx, t, lx);
                 ly = _mm512_fmadd_ps(dy, t, ly);
@@ -108,4 +108,14 @@ pub(crate) fn sums16<const VISCOSITY: bool, const SHEPARD: bool>(
         out.sw += sum(sw);
         out.sv += Vec3::new(sum(svx), sum(svy), sum(svz));
     }
+}
+
+/// 1 / d at sixteen positive values (AVX-512F) without the division, which is
+/// not pipelined (one per 10 cycles): the 14-bit reciprocal refined by one
+/// Newton step, y (2 - d y), within a few float roundings of 1 / d.
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn reciprocal16(d: __m512) -> __m512 {
+    let y = _mm512_rcp14_ps(d);
+    _mm512_mul_ps(y, _mm512_fnmadd_ps(d, y, _mm512_set1_ps(2.0)))
 }

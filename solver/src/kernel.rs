@@ -120,6 +120,29 @@ impl Kernel {
         }
     }
 
+    /// r = sqrt(d2) and 1 / r at sixteen squared distances (AVX-512F), without
+    /// a square root and a division, which are not pipelined (one per 10-12
+    /// cycles each): the 14-bit reciprocal square root refined by one Newton step,
+    /// y (3/2 - d2 y^2 / 2), within a few float roundings of the exact values.
+    /// d2 is floored at (1e-12 h)^2 for the reciprocal, so d2 = 0 gives r = 0.
+    /// (For W alone, which needs r only, the square root measured as fast.)
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn r_and_inverse16(
+        &self,
+        d2: std::arch::x86_64::__m512,
+    ) -> (std::arch::x86_64::__m512, std::arch::x86_64::__m512) {
+        use std::arch::x86_64::*;
+        let set1 = |a: f32| _mm512_set1_ps(a);
+        let tiny = 1e-12 * self.support_radius;
+        let y0 = _mm512_rsqrt14_ps(_mm512_max_ps(d2, set1(tiny * tiny)));
+        let r0 = _mm512_mul_ps(d2, y0);
+        // 3/2 - d2 y0^2 / 2, with d2 y0 = r0.
+        let k = _mm512_fnmadd_ps(_mm512_mul_ps(r0, y0), set1(0.5), set1(1.5));
+        (_mm512_mul_ps(r0, k), _mm512_mul_ps(y0, k))
+    }
+
     /// W at sixteen squared distances at once (AVX-512F), as [`Kernel::w_sq4`].
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
@@ -159,7 +182,7 @@ impl Kernel {
         use std::arch::x86_64::*;
         let set1 = |a: f32| _mm512_set1_ps(a);
         let tiny = 1e-12 * self.support_radius;
-        let r = _mm512_sqrt_ps(d2);
+        let (r, inv_r) = self.r_and_inverse16(d2);
         let q = _mm512_mul_ps(r, set1(self.inv_h));
         let t = _mm512_max_ps(_mm512_sub_ps(set1(1.0), q), _mm512_setzero_ps());
         let dw = match self.kind {
@@ -175,7 +198,7 @@ impl Kernel {
                 _mm512_mul_ps(_mm512_mul_ps(t, t), t),
             ),
         };
-        let f = _mm512_div_ps(_mm512_mul_ps(dw, set1(self.sigma * self.inv_h)), r);
+        let f = _mm512_mul_ps(_mm512_mul_ps(dw, set1(self.sigma * self.inv_h)), inv_r);
         _mm512_maskz_mov_ps(_mm512_cmp_ps_mask::<_CMP_GT_OQ>(r, set1(tiny)), f)
     }
 
@@ -277,6 +300,56 @@ mod tests {
                         "{kind:?} grad at {}: {} against {g}",
                         r[t],
                         f[t] * r[t]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The sixteen-lane forms (square root by a refined reciprocal estimate)
+    /// against the scalar ones, over the support and beyond it, at 0 (the
+    /// particle's own W(0)) and at the search's padding distance (1e30 m^2).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn sixteen_lane_kernels_match_the_scalar_ones() {
+        use std::arch::x86_64::*;
+        if !crate::search_avx512::available() {
+            eprintln!("skipped: this CPU has no AVX-512F");
+            return;
+        }
+        #[target_feature(enable = "avx512f")]
+        fn lanes(k: &Kernel, d2: &[f32; 16]) -> ([f32; 16], [f32; 16]) {
+            let (mut w, mut f) = ([0.0f32; 16], [0.0f32; 16]);
+            // SAFETY: 16 floats from and to arrays of 16.
+            unsafe {
+                let v = _mm512_loadu_ps(d2.as_ptr());
+                _mm512_storeu_ps(w.as_mut_ptr(), k.w_sq16(v));
+                _mm512_storeu_ps(f.as_mut_ptr(), k.grad_factor_sq16(v));
+            }
+            (w, f)
+        }
+        for kind in KINDS {
+            let h = 0.04;
+            let k = Kernel::new(kind, h);
+            let mut r: Vec<f32> = (0..=300).map(|t| t as f32 / 250.0 * h).collect();
+            r.extend([1e-9 * h, 1e-3 * h, 0.5 * h, h, 3e15]);
+            r.resize(r.len().div_ceil(16) * 16, 0.0);
+            for chunk in r.chunks(16) {
+                let d2: [f32; 16] = std::array::from_fn(|t| chunk[t] * chunk[t]);
+                // SAFETY: this CPU has AVX-512F (checked above).
+                let (w, f) = unsafe { lanes(&k, &d2) };
+                for t in 0..16 {
+                    let (r, wr) = (chunk[t], k.w(chunk[t]));
+                    assert!(
+                        (w[t] - wr).abs() <= 1e-6 * k.w(0.0),
+                        "{kind:?} W at {r}: {} against {wr}",
+                        w[t]
+                    );
+                    let g = k.grad_w(Vec3::new(r, 0.0, 0.0), r).x;
+                    assert!(
+                        (f[t] * r - g).abs() <= 1e-5 * k.dw_dr(0.5 * h).abs(),
+                        "{kind:?} grad at {r}: {} against {g}",
+                        f[t] * r
                     );
                 }
             }

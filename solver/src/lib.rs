@@ -7,6 +7,9 @@
 
 pub mod bench;
 pub mod boundary;
+pub mod boundary_pairs;
+#[cfg(target_arch = "x86_64")]
+mod boundary_pairs_avx512;
 pub mod checkpoint;
 pub mod continuity;
 pub mod coupling;

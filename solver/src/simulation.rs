@@ -23,6 +23,7 @@ use common::scene::Scene;
 
 use crate::boundary::BoundarySet;
 use crate::boundary::bodies::Bodies;
+use crate::boundary_pairs::{BoundaryInputs, Particle, boundary_acceleration};
 use crate::coupling::{InProcess, RigidLink};
 use crate::effects::density_diffusion::DensityDiffusion;
 use crate::effects::{
@@ -721,7 +722,6 @@ impl Simulation {
         let objects = b.objects.len().max(1);
         self.reaction_scratch
             .resize(f.x.len().div_ceil(BLOCK) * objects, [DVec3::ZERO; 2]);
-        let moving = b.has_moving();
         // With extrapolated boundary pressure the sample's p_b / rho0^2 joins the particle's.
         let boundary_dp = &self.boundary_dp;
         let extrapolated = !boundary_dp.is_empty();
@@ -738,6 +738,17 @@ impl Simulation {
             0.0
         };
         let eps_d = 0.01 * kernel.support_radius2();
+        let walls = BoundaryInputs {
+            b,
+            dp: boundary_dp,
+            kernel,
+            mass: m,
+            viscosity: if VISCOSITY { visc.boundary } else { 0.0 },
+            eps_h2: visc.eps_h2,
+            damping,
+            eps_d,
+            wide: nb.wide(),
+        };
         let pairs = PairInputs {
             x,
             v,
@@ -754,7 +765,7 @@ impl Simulation {
             .for_each(|(blk, (a_blk, reaction))| {
                 reaction.fill([DVec3::ZERO; 2]);
                 let base = blk * BLOCK;
-                let mut batch = [0u32; BATCH];
+                let (mut batch, mut owners) = ([0u32; BATCH], [0u32; BATCH]);
                 for (k, ai) in a_blk.iter_mut().enumerate() {
                     let i = base + k;
                     let (xi, vi) = (x[i], v[i]);
@@ -773,45 +784,22 @@ impl Simulation {
                         (0.0, Vec3::ZERO)
                     };
                     let v_mean = if near_wall { sv / sw } else { Vec3::ZERO };
-                    let mut lap_b = Vec3::ZERO;
                     if dpi != 0.0 || extrapolated || (VISCOSITY && visc.boundary > 0.0) {
-                        nb.boundary(i).each(|kb| {
-                            let kb = kb as usize;
-                            let x_ib = xi - b.x[kb];
-                            let r2 = x_ib.length_squared();
-                            let grad = kernel.grad_w(x_ib, r2.sqrt());
-                            let dp_ib = if extrapolated {
-                                dpi + boundary_dp[kb]
-                            } else {
-                                dpi
-                            };
-                            let mut a_ib = grad * (b.psi[kb] * dp_ib);
-                            if VISCOSITY {
-                                // Relative to the sample's velocity (zero for static walls).
-                                let v_ib = if moving { vi - b.velocity(kb) } else { vi };
-                                // Free-slip boundaries take no tangential drag.
-                                let psi = b.psi[kb] * b.viscous_weight(kb);
-                                let term = grad * (psi * v_ib.dot(x_ib) / (r2 + visc.eps_h2));
-                                lap_b += term;
-                                a_ib -= term * (visc.boundary / rho[i]);
-                            }
-                            if damping > 0.0 {
-                                // The normal parts only, of i's velocity relative to the
-                                // fluid around it (zero in a rigid motion, small in a flow
-                                // smooth at the wall's scale; a wave still loses 10-16 % at
-                                // 8 spacings' depth) and of x_ib: a pure damping of i's
-                                // motion along the normal.
-                                let n = b.n[kb];
-                                let vx = (vi - v_mean).dot(n) * n.dot(x_ib);
-                                let term = n * (n.dot(grad) * b.psi[kb] * vx / (r2 + eps_d));
-                                a_ib -= term * (damping / rho[i]);
-                            }
-                            acc -= a_ib;
-                            let f_b = (a_ib * m).as_dvec3();
-                            let r = &mut reaction[b.object[kb] as usize];
-                            r[0] += f_b;
-                            r[1] += b.x[kb].as_dvec3().cross(f_b);
-                        });
+                        let particle = Particle {
+                            x: xi,
+                            v: vi,
+                            rho: rho[i],
+                            dp: dpi,
+                            v_mean,
+                        };
+                        acc += boundary_acceleration::<VISCOSITY>(
+                            &walls,
+                            &particle,
+                            nb.boundary(i),
+                            reaction,
+                            &mut batch,
+                            &mut owners,
+                        );
                     }
                     if VISCOSITY {
                         acc += lap * visc.fluid;
@@ -1204,5 +1192,128 @@ mod tests {
             sim.times.effects,
             vec![("density_diffusion", Duration::ZERO, 5)]
         );
+    }
+
+    /// The sixteen-lane boundary terms (`boundary_pairs_avx512.rs`) against the
+    /// one-at-a-time ones, pair by pair summed, with every term switched on: a
+    /// moving tank (sample velocities), a free-slip obstacle (no drag), the
+    /// extrapolated pressure with its damping, and the boundary viscosity.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn boundary_terms_agree_in_both_lane_widths() {
+        use crate::boundary_pairs::{BoundaryInputs, Particle, boundary_acceleration};
+        if !crate::search_avx512::available() {
+            eprintln!("skipped: this CPU has no AVX-512F, so only one lane width runs");
+            return;
+        }
+        let text = r#"
+            name = "lanes"
+            spacing = 0.02
+            [domain]
+            min = [-0.06, -0.06, -0.06]
+            max = [0.86, 0.46, 0.26]
+            [effects.viscosity]
+            fluid = 1e-3
+            boundary = 2e-3
+            [[fluid]]
+            shape = "box"
+            min = [0.0, 0.0, 0.0]
+            max = [0.2, 0.3, 0.2]
+            [[boundary]]
+            shape = "tank"
+            min = [0.0, 0.0, 0.0]
+            max = [0.8, 0.4, 0.2]
+            motion = { angle = "0.5 * t", axis = [0.0, 1.0, 0.0], center = [0.4, 0.0, 0.1] }
+            [[boundary]]
+            shape = "box"
+            min = [0.3, 0.0, 0.04]
+            max = [0.4, 0.1, 0.16]
+            slip = "free_slip"
+            [output]
+            duration = 1.0
+            fps = 60
+        "#;
+        let scene =
+            common::scene::parse_scene(text, std::path::Path::new("lanes.toml"), &[]).unwrap();
+        let mut sim = Simulation::new(&scene).unwrap();
+        while sim.t < 0.35 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        assert!(sim.boundary.has_moving() && !sim.boundary.free_slip.is_empty());
+        let objects = sim.boundary.objects.len();
+        let (f, b, nb) = (&sim.fluid, &sim.boundary, &sim.neighbours);
+        let inputs = |wide, viscosity, damping| BoundaryInputs {
+            b,
+            dp: &sim.boundary_dp,
+            kernel: &sim.kernel,
+            mass: f.mass,
+            viscosity,
+            eps_h2: 0.01 * sim.kernel.support_radius2(),
+            damping,
+            eps_d: 0.01 * sim.kernel.support_radius2(),
+            wide,
+        };
+        let (mut batch, mut owners) = ([0u32; BATCH], [0u32; BATCH]);
+        // Per object: the reactions summed over the particles, and per term the
+        // largest difference between the widths and the largest acceleration.
+        let mut run = |viscosity: f32, damping: f32| {
+            let mut reactions = [
+                vec![[DVec3::ZERO; 2]; objects],
+                vec![[DVec3::ZERO; 2]; objects],
+            ];
+            let (mut worst, mut scale) = (0.0f32, 0.0f32);
+            for i in 0..f.len() {
+                let p = Particle {
+                    x: f.x[i],
+                    v: f.v[i],
+                    rho: f.rho[i],
+                    dp: f.p_over_rho2[i],
+                    v_mean: f.v[i] * 0.5 + Vec3::new(0.1, -0.2, 0.05),
+                };
+                let a = [true, false].map(|wide| {
+                    boundary_acceleration::<true>(
+                        &inputs(wide, viscosity, damping),
+                        &p,
+                        nb.boundary(i),
+                        &mut reactions[wide as usize],
+                        &mut batch,
+                        &mut owners,
+                    )
+                });
+                worst = worst.max((a[0] - a[1]).length());
+                scale = scale.max(a[1].length());
+            }
+            (worst, scale, reactions)
+        };
+        let (viscosity, damping) = (2e-3, 0.02 * sim.params.c0 * sim.params.spacing * 10.0);
+        let (worst, scale, reactions) = run(viscosity, damping);
+        assert!(scale > 0.0, "no particle touches a boundary");
+        assert!(
+            worst <= 1e-5 * scale,
+            "the widths differ by {worst} (scale {scale})"
+        );
+        for (k, (r16, r1)) in reactions[1].iter().zip(&reactions[0]).enumerate() {
+            for c in 0..2 {
+                let d = (r16[c] - r1[c]).length();
+                assert!(
+                    d <= 1e-5 * r1[c].length().max(1e-9),
+                    "object {k}: reaction {c} differs by {d} of {}",
+                    r1[c].length()
+                );
+            }
+            assert!(r1[0].length() > 0.0, "object {k} takes no force");
+        }
+        // Each term changes the result by far more than the widths differ: the
+        // comparison above covers them.
+        for (v, d, what) in [(0.0, damping, "viscosity"), (viscosity, 0.0, "damping")] {
+            let (_, _, without) = run(v, d);
+            let change = (0..objects)
+                .map(|k| (without[0][k][0] - reactions[0][k][0]).length())
+                .fold(0.0, f64::max);
+            assert!(
+                change > 1e-3 * reactions[0][0][0].length(),
+                "{what} changes no reaction"
+            );
+        }
     }
 }

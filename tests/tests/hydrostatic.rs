@@ -125,14 +125,29 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
 
 #[test]
 fn the_tank_carries_the_weight_of_the_water() {
-    // The reaction force on the tank (Akinci 2012) balances the fluid's weight once settled.
+    // The reaction force on the tank (Akinci 2012) balances the fluid's weight once
+    // settled. The load of a single step swings by up to 18 % with the tank's
+    // acoustic oscillation (at 1.5 s it read 79.0-82.9 N against 78.5 N, moved by
+    // float roundings alone), so its mean over the last half second, many periods
+    // of that oscillation, is checked: within 2 % (measured 0.03-0.04 %).
     let scene = scene("hydrostatic", &["spacing=0.02", "output.duration=1.5"]);
     let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
-    run_frames(&mut sim, 10.0, scene.output.duration, |_| {});
+    let mut loads = Vec::new();
+    run_frames(&mut sim, 100.0, scene.output.duration, |s| {
+        if s.t > 1.0 + 1e-9 {
+            loads.push(-s.boundary_force[0].y); // the fluid pushes the tank down
+        }
+    });
     let weight = sim.fluid.mass as f64 * sim.fluid.len() as f64 * 9.81;
-    let fy = -sim.boundary_force[0].y; // the fluid pushes the tank down
+    let mean = loads.iter().sum::<f64>() / loads.len() as f64;
+    let (lo, hi) = loads
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &f| (lo.min(f), hi.max(f)));
+    println!(
+        "tank load over the last 0.5 s: mean {mean:.2} N ({lo:.2}-{hi:.2}), weight {weight:.2} N"
+    );
     assert!(
-        (fy - weight).abs() < 0.05 * weight,
-        "tank load {fy:.2} N vs weight {weight:.2} N"
+        (mean - weight).abs() < 0.02 * weight,
+        "mean tank load {mean:.2} N vs weight {weight:.2} N"
     );
 }

@@ -282,7 +282,13 @@ impl BoundarySet {
         if self.free_slip.is_empty() {
             return 1.0;
         }
-        match self.free_slip.get(self.object[kb] as usize) {
+        self.viscous_weight_of(self.object[kb])
+    }
+
+    /// The boundary viscosity's weight of object `object`: 0 for a free-slip
+    /// boundary, 1 otherwise.
+    pub fn viscous_weight_of(&self, object: u16) -> f32 {
+        match self.free_slip.get(object as usize) {
             Some(true) => 0.0,
             _ => 1.0,
         }
