@@ -234,9 +234,10 @@ mod tests {
     use crate::neighbours::NeighbourLists;
     use crate::simulation::Simulation;
 
-    /// The lanes sum what the one-at-a-time loop sums, on a dam break in motion.
+    /// The lanes (four, and sixteen where the CPU has AVX-512F) sum what the
+    /// one-at-a-time loop sums, on a dam break in motion.
     #[test]
-    fn four_lane_sums_match_the_scalar_loop() {
+    fn lane_sums_match_the_scalar_loop() {
         let scene = crate::bench::dam_break_scene(3000);
         let mut sim = Simulation::new(&scene).unwrap();
         for _ in 0..40 {
@@ -253,20 +254,7 @@ mod tests {
             eps_h2: 0.01 * sim.kernel.support_radius2(),
             wide: false,
         };
-        assert_lanes_match_loop(&inputs, &sim.neighbours);
-        let mut sixteen = NeighbourLists::default();
-        sixteen.wide_lanes = Some(true);
-        if sixteen.wide() {
-            assert_lanes_match_loop(
-                &PairInputs {
-                    wide: true,
-                    ..inputs
-                },
-                &sim.neighbours,
-            );
-        } else {
-            eprintln!("the sixteen-lane sums are not tested: this CPU has no AVX-512F");
-        }
+        assert_both_widths_match_loop(inputs, &sim.neighbours);
     }
 
     /// Also where a particle has more neighbours than a batch holds (a cluster
@@ -316,16 +304,25 @@ mod tests {
             eps_h2: 0.01 * h * h,
             wide: false,
         };
-        assert_lanes_match_loop(&inputs, &lists);
-        lists.wide_lanes = Some(true);
-        if lists.wide() {
+        assert_both_widths_match_loop(inputs, &lists);
+    }
+
+    /// [`assert_lanes_match_loop`] with four lanes, then with sixteen where the
+    /// CPU has AVX-512F.
+    fn assert_both_widths_match_loop(inputs: PairInputs<'_>, lists: &NeighbourLists) {
+        assert_lanes_match_loop(&inputs, lists);
+        let mut sixteen = NeighbourLists::default();
+        sixteen.wide_lanes = Some(true);
+        if sixteen.wide() {
             assert_lanes_match_loop(
                 &PairInputs {
                     wide: true,
                     ..inputs
                 },
-                &lists,
+                lists,
             );
+        } else {
+            eprintln!("the sixteen-lane sums are not tested: this CPU has no AVX-512F");
         }
     }
 
