@@ -105,7 +105,8 @@ pub(crate) fn sums16<const VISCOSITY: bool>(
         };
         let mut s = _mm512_mul_ps(g, _mm512_mul_ps(psi, dp_ib));
         if viscous {
-            // Relative to the sample's velocity: bodies' samples only move.
+            // Relative to the sample's velocity: only the samples from n_static on
+            // (moving walls and bodies) move.
             let moving = _mm512_mask_cmpge_epu32_mask(valid, k, first_moving);
             let (mut vx, mut vy, mut vz) = (vix, viy, viz);
             if moving != 0 {
