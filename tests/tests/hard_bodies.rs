@@ -1,8 +1,9 @@
 //! Hard cases with bodies (issue 6), run with the real processes (`wcsph run`,
 //! fluid and rigid process over iceoryx2) and audited from what they exported:
 //! every frame's particles (PLY) and bodies (bodies.csv, with velocities). Each
-//! case asserts: all values finite; no fluid particle through the tank, the
-//! floor, or more than a quarter spacing inside a body; the largest compression
+//! case asserts: all values finite; no fluid particle through the tank (one
+//! outside it must have come over the rim), the floor, or more than a quarter
+//! spacing inside a body; the largest compression
 //! under a stated bound; the total energy (fluid and bodies, kinetic and
 //! potential) never above its start by more than a stated share of what gravity
 //! released; no body through the floor or a wall. Suite sizes here; heavier
@@ -143,6 +144,8 @@ struct Audit {
     max_speed: f64,
     /// The highest a particle went, m.
     highest: f64,
+    /// Particle-frames outside the tank, thrown over its rim.
+    spilled: usize,
     /// The states of each body at each frame.
     poses: Vec<Vec<Pose>>,
 }
@@ -171,6 +174,7 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
     let dx = case.spacing;
     let eps = 0.25 * dx;
     let tank = DVec3::from(case.tank);
+    let frame_dt = 1.0 / case.fps;
     // M g dx: lowering all the water by one spacing; the scale of the gain when
     // gravity released less than that.
     let scale = n0 as f64 * m * G * dx;
@@ -185,6 +189,7 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
         deepest: f64::MIN,
         max_speed: 0.0,
         highest: f64::MIN,
+        spilled: 0,
         poses: Vec::new(),
     };
     for f in 0..frames {
@@ -200,16 +205,26 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
                 "frame {f}: particle {i} is not finite: x {x}, v {v}"
             );
             a.highest = a.highest.max(x.y);
-            if x.y < tank.y {
+            let outside =
+                |x: DVec3| x.x < -eps || x.x > tank.x + eps || x.z < -eps || x.z > tank.z + eps;
+            if outside(x) {
+                // Outside the tank's footprint: thrown over the rim (the corner jets
+                // reach it), not through a wall. Its ballistic position one frame
+                // back, x - v dt + g dt^2 / 2 (g downwards), is then above the rim or
+                // outside already; through a wall it is inside, below the rim (a
+                // particle crossing a wall slower than eps per frame would pass).
+                let back = x - v * frame_dt - DVec3::new(0.0, 0.5 * G * frame_dt * frame_dt, 0.0);
                 assert!(
-                    x.x > -eps && x.x < tank.x + eps && x.z > -eps && x.z < tank.z + eps,
-                    "frame {f}: particle {i} at {x} is through a wall"
+                    x.y >= tank.y || back.y >= tank.y || outside(back),
+                    "frame {f}: particle {i} at {x} (v {v}) is through a wall"
+                );
+                a.spilled += 1;
+            } else {
+                assert!(
+                    x.y > -eps,
+                    "frame {f}: particle {i} at {x} is through the floor"
                 );
             }
-            assert!(
-                x.y > -eps,
-                "frame {f}: particle {i} at {x} is through the floor"
-            );
             for [lo, hi] in &case.keep_out {
                 assert!(
                     !(x.cmpgt(*lo + eps).all() && x.cmplt(*hi - eps).all()),
@@ -318,7 +333,8 @@ const ENERGY_TOLERANCE: f64 = 0.05;
 fn report(case: &str, a: &Audit) {
     println!(
         "{case}: {} particles, {} frames, worst compression {:.1} % ({}), {} particle-frames over the bound, largest energy gain {:+.3} \
-         of what gravity released, deepest particle in a body {:+.2} spacings, fastest particle {:.2} m/s, highest {:.3} m",
+         of what gravity released, deepest particle in a body {:+.2} spacings, fastest particle {:.2} m/s, highest {:.3} m, \
+         {} particle-frames spilled over the rim",
         a.fluid,
         a.frames,
         100.0 * a.worst_compression,
@@ -327,7 +343,8 @@ fn report(case: &str, a: &Audit) {
         a.worst_gain,
         a.deepest.max(-99.0),
         a.max_speed,
-        a.highest
+        a.highest,
+        a.spilled
     );
     assert!(
         a.worst_gain < ENERGY_TOLERANCE,
