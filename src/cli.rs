@@ -33,6 +33,10 @@ pub enum Command {
     /// Draw a running simulation: in a window, or headless into PNG frames.
     /// Attaches to the run whose prefix is in WCSPH_SERVICE_PREFIX (or --prefix).
     Render(RenderArgs),
+    /// Play a finished run's export folder: in a window at real time (Space
+    /// play/pause, Left/Right one frame, Home/End, [ ] halve/double the speed,
+    /// L loop), or headless into PNG frames and a video (--video out.gif).
+    Play(PlayArgs),
     /// Internal: run one role of a run as this process.
     #[command(subcommand, hide = true)]
     Proc(Proc),
@@ -45,6 +49,7 @@ impl Default for Command {
             renderer: RendererChoice::Auto,
             view: ViewArgs::default(),
             export: Some(PathBuf::from("out")),
+            video: Some(PathBuf::from(DEFAULT_VIDEO)),
             common: SceneArgs::default(),
             quiet: false,
             rigid_in_process: false,
@@ -54,6 +59,9 @@ impl Default for Command {
         })
     }
 }
+
+/// The video the default run (`wcsph` with no command) makes of itself.
+pub const DEFAULT_VIDEO: &str = "out/default.gif";
 
 /// Options every command that reads a scene shares.
 #[derive(Debug, Clone, Default, Args)]
@@ -168,9 +176,15 @@ pub struct RunArgs {
     pub renderer: RendererChoice,
     #[command(flatten)]
     pub view: ViewArgs,
-    /// Write one PLY per output frame and frames.csv into DIR.
+    /// Write one PLY per output frame, frames.csv, bodies.csv and the scene's
+    /// description into DIR (what `wcsph play DIR` plays).
     #[arg(long, value_name = "DIR")]
     pub export: Option<PathBuf>,
+    /// When the run has finished, play the export into this video (.gif, or
+    /// .mp4/.webm with ffmpeg), at most 30 frames per second, at --size
+    /// (default 640x360). Needs --export.
+    #[arg(long, value_name = "FILE")]
+    pub video: Option<PathBuf>,
     #[command(flatten)]
     pub common: SceneArgs,
     /// No progress output.
@@ -190,6 +204,36 @@ pub struct RunArgs {
     /// Set by `wcsph resume`: continue from the export folder's checkpoint.
     #[arg(skip)]
     pub resume: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct PlayArgs {
+    /// An export folder (`wcsph run SCENE --export DIR`).
+    pub dir: PathBuf,
+    /// Draw into PNG frames (--out) and/or a video (--video) instead of a window.
+    #[arg(long)]
+    pub headless: bool,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Headless: also assemble the frames into this video: .gif (built in), or
+    /// .mp4, .webm, .mkv (with ffmpeg).
+    #[arg(long, value_name = "FILE")]
+    pub video: Option<PathBuf>,
+    /// Start at this simulated time, s (default: the first frame).
+    #[arg(long, value_name = "T")]
+    pub from: Option<f64>,
+    /// End at this simulated time, s (default: the last frame).
+    #[arg(long, value_name = "T")]
+    pub to: Option<f64>,
+    /// Headless: images per simulated second (default: the export's frame rate).
+    #[arg(long, value_name = "N")]
+    pub fps: Option<f64>,
+    /// Window: simulated seconds per second to start with (`[`/`]` change it).
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub speed: f64,
+    /// Window: start looping (L toggles it).
+    #[arg(long = "loop")]
+    pub looping: bool,
 }
 
 #[derive(Debug, Args)]

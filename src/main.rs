@@ -4,6 +4,7 @@
 //! as `wcsph proc ROLE` (the renderer as `wcsph render`).
 
 mod cli;
+mod play;
 mod roles;
 mod study;
 mod supervise;
@@ -38,6 +39,7 @@ fn main() -> ExitCode {
             threads: args.threads,
         }),
         cli::Command::Render(args) => roles::render(args),
+        cli::Command::Play(args) => play::play(args),
         cli::Command::Proc(p) => match p {
             cli::Proc::Solver(args) => roles::solver(args),
             cli::Proc::Rigid(args) => roles::rigid(args),

@@ -1,5 +1,5 @@
 //! The commands that run in this process: the fluid role, the rigid role, the
-//! renderer, `check`, `bench`.
+//! renderer, `check`, `bench` (`play` is in play.rs).
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -456,6 +456,26 @@ pub fn bench(args: BenchArgs) -> ExitCode {
     }
 }
 
+/// The views `--view` asks for (checked by the CLI already), `final` by default.
+pub fn views_of(view: &crate::cli::ViewArgs) -> Vec<renderer::DebugView> {
+    view.view
+        .as_deref()
+        .unwrap_or("final")
+        .split(',')
+        .filter_map(|v| renderer::DebugView::parse(v.trim()).ok())
+        .collect()
+}
+
+/// A flag that Ctrl-C sets.
+pub fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed)) {
+        eprintln!("warning: cannot install the Ctrl-C handler: {e}");
+    }
+    stop
+}
+
 /// `wcsph render`: the renderer process, attached to a run by its prefix.
 pub fn render(args: RenderArgs) -> ExitCode {
     let prefix = match prefix_of(args.prefix.clone()) {
@@ -468,26 +488,12 @@ pub fn render(args: RenderArgs) -> ExitCode {
         }
         Err(code) => return code,
     };
-    // Checked by the CLI already.
-    let views: Vec<renderer::DebugView> = args
-        .view
-        .view
-        .as_deref()
-        .unwrap_or("final")
-        .split(',')
-        .filter_map(|v| renderer::DebugView::parse(v.trim()).ok())
-        .collect();
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed)) {
-            eprintln!("warning: cannot install the Ctrl-C handler: {e}");
-        }
-    }
+    let views = views_of(&args.view);
+    let stop = stop_on_ctrl_c();
     let size = args.view.size.unwrap_or((1280, 720));
     let wait = std::time::Duration::from_secs_f64(args.wait.max(0.0));
     let result = if args.stall {
-        renderer::feed::Feed::connect(&prefix, wait, &stop).map(|feed| {
+        renderer::feed::Live::connect(&prefix, wait, &stop).map(|feed| {
             while !stop.load(Ordering::Relaxed) && !feed.publisher_gone() {
                 std::thread::sleep(std::time::Duration::from_millis(50));
             }

@@ -147,6 +147,7 @@ pub fn resume(args: crate::cli::ResumeArgs) -> ExitCode {
         renderer: args.renderer,
         view: args.view,
         export: Some(args.dir),
+        video: None,
         common: crate::cli::SceneArgs {
             set: info.set,
             threads: args.threads,
@@ -166,7 +167,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         Err(code) => return code,
     };
     // Output folders that cannot be written fail now, before any process starts.
-    let headless_out = renderer_out(&args);
+    let headless_out = renderer_out(&args).or_else(|| frames_after_run_out(&args));
     for (dir, what) in [
         (args.export.as_deref(), "export"),
         (headless_out.as_deref(), "frame"),
@@ -175,6 +176,19 @@ pub fn run(args: RunArgs) -> ExitCode {
             && let Err(e) = solver::export::check_writable(dir, what)
         {
             eprintln!("error: {e}");
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+    }
+    // A video that cannot be made fails now, not after the run.
+    if let Some(video) = &args.video {
+        if args.export.is_none() {
+            eprintln!(
+                "error: --video: the video is played from the run's export: add --export DIR"
+            );
+            return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
+        }
+        if let Err(e) = renderer::video::check(video) {
+            eprintln!("error: --video: {e}");
             return ExitCode::from(crate::roles::EXIT_BAD_INPUT);
         }
     }
@@ -364,10 +378,19 @@ pub fn run(args: RunArgs) -> ExitCode {
         return ExitCode::FAILURE;
     }
     if interrupted {
-        ExitCode::from(EXIT_INTERRUPTED)
-    } else {
-        ExitCode::SUCCESS
+        return ExitCode::from(EXIT_INTERRUPTED);
     }
+    if let (Some(video), Some(dir)) = (&args.video, &args.export) {
+        crate::play::video_of_run(
+            dir,
+            video,
+            frames_after_run_out(&args).as_deref(),
+            args.view.size,
+            scene.output.fps,
+            args.quiet,
+        );
+    }
+    ExitCode::SUCCESS
 }
 
 /// The name the renderer runs under.
@@ -383,19 +406,43 @@ fn tail_text(p: &Supervised) -> String {
 }
 
 /// Whether a window can open here: a display server is named.
-fn display_exists() -> bool {
+pub(crate) fn display_exists() -> bool {
     ["DISPLAY", "WAYLAND_DISPLAY"]
         .iter()
         .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
 }
 
+/// Whether `auto` leaves the drawing to the video made after the run: without a
+/// display, a run with an export and a video draws its frames from the export
+/// once it has finished (a live headless renderer would share the CPU with
+/// the solver; measured in README).
+fn frames_after_run(args: &RunArgs) -> bool {
+    args.renderer == RendererChoice::Auto
+        && !display_exists()
+        && args.video.is_some()
+        && args.export.is_some()
+}
+
 /// Whether the run's renderer is the headless one.
 fn headless_renderer(args: &RunArgs) -> bool {
     match args.renderer {
-        RendererChoice::Auto => !display_exists(),
+        RendererChoice::Auto => !display_exists() && !frames_after_run(args),
         RendererChoice::Headless => true,
         _ => false,
     }
+}
+
+/// Where the PNG frames drawn after the run go: the frame folder a headless
+/// renderer would have used.
+fn frames_after_run_out(args: &RunArgs) -> Option<PathBuf> {
+    frames_after_run(args).then(|| {
+        args.view.out.clone().unwrap_or_else(|| {
+            args.export
+                .as_ref()
+                .map(|e| e.join("frames"))
+                .unwrap_or_else(|| PathBuf::from("out/frames"))
+        })
+    })
 }
 
 /// The headless renderer's frame folder, when the run has one.
@@ -412,6 +459,9 @@ fn renderer_out(args: &RunArgs) -> Option<PathBuf> {
 
 /// The renderer process the run asks for, if any.
 fn renderer_command(args: &RunArgs) -> Option<std::io::Result<Command>> {
+    if frames_after_run(args) {
+        return None;
+    }
     let headless = match &args.renderer {
         RendererChoice::None => return None,
         RendererChoice::Command(line) => {

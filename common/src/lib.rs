@@ -5,11 +5,13 @@
 //! - [`messages`]: the `#[repr(C)]` layouts sent over iceoryx2 shared memory;
 //! - [`services`]: the iceoryx2 service names, under a per-run prefix;
 //! - [`units`]: units and conventions (SI, y up, gravity along -y by default);
-//! - [`view`]: the static scene description renderers draw (meshes, camera, light).
+//! - [`view`]: the static scene description renderers draw (meshes, camera, light);
+//! - [`export`]: the export folder's files (PLY frames, the index, body poses).
 //!
 //! A renderer or exporter written by someone else needs only this crate and
 //! `docs/protocol.md`.
 
+pub mod export;
 pub mod messages;
 #[allow(clippy::result_large_err)]
 // SceneError carries the whole location; it is built once per failure.

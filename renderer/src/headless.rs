@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use common::services::ServicePrefix;
 
-use crate::feed::Feed;
+use crate::feed::Live;
 use crate::globals::DebugView;
 use crate::gpu::Gpu;
 use crate::image::Offscreen;
@@ -43,7 +43,7 @@ pub fn run_headless(
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| format!("cannot create the frame folder {}: {e}", opts.out.display()))?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
-    let mut feed = Feed::connect(prefix, opts.connect_timeout, stop)?;
+    let mut feed = Live::connect(prefix, opts.connect_timeout, stop)?;
     let mut renderer = Renderer::new(&gpu, feed.description.clone(), Offscreen::FORMAT, opts.size);
     let views = if opts.views.is_empty() {
         vec![DebugView::Final]
@@ -52,6 +52,7 @@ pub fn run_headless(
     };
     let target = Offscreen::new(&gpu, opts.size);
     let mut written = 0u64;
+    let mut last = None;
     let mut busy = Duration::ZERO;
     loop {
         if opts.frames.is_some_and(|n| written >= n) || stop.load(Ordering::Relaxed) {
@@ -85,7 +86,11 @@ pub fn run_headless(
             image.write_png(&opts.out.join(name))?;
         }
         busy += start.elapsed();
-        written += 1;
+        // The poses of a frame may come after it: it is drawn again, not counted again.
+        if last != Some(frame) {
+            written += 1;
+            last = Some(frame);
+        }
     }
     Ok(HeadlessReport {
         written,

@@ -5,7 +5,9 @@
 //!
 //! It reads only what `common` defines: the scene description, fluid frames and
 //! body poses. [`Renderer`] draws one frame into any target; the headless and
-//! windowed front ends feed it from the run's iceoryx2 services.
+//! windowed front ends feed it from the run's iceoryx2 services or, played
+//! back, from an export folder ([`feed`]); [`play`] and [`video`] turn an
+//! export into PNG frames, a GIF or (with ffmpeg) an MP4.
 
 pub mod bench;
 pub mod camera;
@@ -16,7 +18,9 @@ pub mod gpu;
 pub mod headless;
 pub mod image;
 pub mod pipelines;
+pub mod play;
 pub mod renderer;
+pub mod video;
 pub mod window;
 
 pub use camera::CameraState;

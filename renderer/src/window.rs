@@ -1,10 +1,13 @@
 //! Windowed front end (winit): draws the newest frame of a run at the display's
-//! pace. Left drag orbits, right drag pans, the wheel zooms; Space pauses (keeps
-//! the frame shown); 1-6 pick the view (final, depth, smoothed depth, normals,
-//! thickness, shadow map); R resets the camera; Esc or closing the window quits.
-//! Closing the window leaves the simulation running. A frame is drawn only when
-//! something changed (a new fluid frame, the camera, the view, the size), so an
-//! idle window costs a CPU-only machine nothing the solver could use.
+//! pace, or plays an export folder back at real time. Left drag orbits, right
+//! drag pans, the wheel zooms; Space pauses (keeps the frame shown); 1-6 pick
+//! the view (final, depth, smoothed depth, normals, thickness, shadow map); R
+//! resets the camera; Esc or closing the window quits. Played back, also:
+//! Left/Right one frame, Home/End, `[`/`]` halve/double the speed, L loops;
+//! the title shows frame, time and speed. Closing the window leaves a
+//! simulation running. A frame is drawn only when something changed (a new
+//! fluid frame, the camera, the view, the size), so an idle window costs a
+//! CPU-only machine nothing the solver could use.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,10 +22,10 @@ use winit::window::{Window, WindowId};
 use common::services::ServicePrefix;
 
 use crate::camera::CameraState;
-use crate::feed::Feed;
+use crate::feed::{Feed, Live, Player, Replay};
 use crate::globals::DebugView;
 use crate::gpu::Gpu;
-use crate::renderer::{FrameInput, Renderer};
+use crate::renderer::Renderer;
 
 pub struct WindowOptions {
     pub size: (u32, u32),
@@ -57,6 +60,14 @@ struct App<'a> {
 
 /// How often an idle window looks for a new frame.
 const IDLE_POLL: Duration = Duration::from_millis(10);
+/// How often a playing replay looks at its clock.
+const PLAY_POLL: Duration = Duration::from_millis(4);
+
+/// A speed as players show it: 2, 0.5, 0.125.
+fn speed_text(speed: f64) -> String {
+    let s = format!("{speed:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
 
 /// Runs the window until it is closed. Returns the number of frames presented.
 pub fn run_window(
@@ -64,9 +75,33 @@ pub fn run_window(
     opts: &WindowOptions,
     stop: &AtomicBool,
 ) -> Result<u64, String> {
+    let feed = Feed::Live(Live::connect(prefix, opts.connect_timeout, stop)?);
+    show(feed, opts, stop)
+}
+
+/// Plays the export folder `dir` in a window until it is closed (looping when
+/// `looping`, at `speed` simulated seconds per second). Returns the number of
+/// frames presented.
+pub fn play_window(
+    dir: &std::path::Path,
+    opts: &WindowOptions,
+    looping: bool,
+    speed: f64,
+    stop: &AtomicBool,
+) -> Result<u64, String> {
+    let replay = Replay::open(dir)?;
+    for p in replay.problems() {
+        eprintln!("warning: {p}; that row is ignored");
+    }
+    let mut player = Player::new(replay);
+    player.playback.looping = looping;
+    player.playback.speed = speed;
+    show(Feed::Replay(Box::new(player)), opts, stop)
+}
+
+fn show(feed: Feed, opts: &WindowOptions, stop: &AtomicBool) -> Result<u64, String> {
     let event_loop = EventLoop::new()
         .map_err(|e| format!("cannot open a window ({e}); without a display, use --headless"))?;
-    let feed = Feed::connect(prefix, opts.connect_timeout, stop)?;
     let mut app = App {
         feed,
         opts,
@@ -92,7 +127,7 @@ pub fn run_window(
 impl App<'_> {
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<Open, String> {
         let attrs = Window::default_attributes()
-            .with_title(format!("wcsph: {}", self.feed.description.name))
+            .with_title(format!("wcsph: {}", self.feed.description().name))
             .with_inner_size(winit::dpi::PhysicalSize::new(
                 self.opts.size.0,
                 self.opts.size.1,
@@ -120,7 +155,7 @@ impl App<'_> {
         surface.configure(&gpu.device, &config);
         let mut renderer = Renderer::new(
             &gpu,
-            self.feed.description.clone(),
+            self.feed.description().clone(),
             config.format,
             (config.width, config.height),
         );
@@ -140,15 +175,10 @@ impl App<'_> {
         let Some(o) = self.open.as_mut() else {
             return Ok(());
         };
-        if !self.paused && self.feed.poll()? {
-            o.renderer.update(
-                &o.gpu,
-                &FrameInput {
-                    particles: &self.feed.particles,
-                    bodies: &self.feed.bodies,
-                    t: self.feed.frame.map(|h| h.t).unwrap_or(0.0),
-                },
-            );
+        // A replay pauses its own clock; a live run is paused by not taking frames.
+        let paused = self.paused && self.feed.player().is_none();
+        if !paused && self.feed.poll()? {
+            o.renderer.update(&o.gpu, &self.feed.input());
             self.dirty = true;
         }
         Ok(())
@@ -173,23 +203,29 @@ impl App<'_> {
         o.gpu.queue.present(frame);
         self.presented += 1;
         self.dirty = false;
-        let title = match self.feed.frame {
-            Some(h) => format!(
-                "wcsph: {} - t = {:.3} s, frame {}{}{}",
-                self.feed.description.name,
-                h.t,
-                h.frame,
+        let view = if o.renderer.debug == DebugView::Final {
+            String::new()
+        } else {
+            format!(" [{}]", o.renderer.debug.name())
+        };
+        let name = &self.feed.description().name;
+        let title = match (self.feed.player(), self.feed.shown()) {
+            (Some(p), Some(s)) => format!(
+                "wcsph play: {name} - frame {} of {}, t = {:.3} s, {}x{}{}{view}",
+                p.position().unwrap_or(0) + 1,
+                p.replay.len(),
+                s.t,
+                speed_text(p.playback.speed),
+                if p.playback.playing { "" } else { " (paused)" },
+                if p.playback.looping { ", loop" } else { "" },
+            ),
+            (None, Some(s)) => format!(
+                "wcsph: {name} - t = {:.3} s, frame {}{}{view}",
+                s.t,
+                s.frame,
                 if self.paused { " (paused)" } else { "" },
-                if o.renderer.debug == DebugView::Final {
-                    String::new()
-                } else {
-                    format!(" [{}]", o.renderer.debug.name())
-                }
             ),
-            None => format!(
-                "wcsph: {} - waiting for the first frame",
-                self.feed.description.name
-            ),
+            (_, None) => format!("wcsph: {name} - waiting for the first frame"),
         };
         o.window.set_title(&title);
         Ok(())
@@ -212,9 +248,10 @@ impl ApplicationHandler for App<'_> {
         {
             o.window.request_redraw();
         }
-        event_loop.set_control_flow(ControlFlow::WaitUntil(
-            std::time::Instant::now() + IDLE_POLL,
-        ));
+        // A playing replay looks at its clock at about the display's pace.
+        let playing = self.feed.player().is_some_and(|p| p.playback.playing);
+        let poll = if playing { PLAY_POLL } else { IDLE_POLL };
+        event_loop.set_control_flow(ControlFlow::WaitUntil(std::time::Instant::now() + poll));
     }
 
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
@@ -264,6 +301,24 @@ impl ApplicationHandler for App<'_> {
             WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
                 self.dirty = true;
                 let Some(o) = self.open.as_mut() else { return };
+                if let Some(p) = self.feed.player_mut() {
+                    let b = &mut p.playback;
+                    let mut handled = true;
+                    match event.logical_key.as_ref() {
+                        Key::Named(NamedKey::Space) => b.toggle(),
+                        Key::Named(NamedKey::ArrowRight) => b.step(1),
+                        Key::Named(NamedKey::ArrowLeft) => b.step(-1),
+                        Key::Named(NamedKey::Home) => b.home(),
+                        Key::Named(NamedKey::End) => b.to_end(),
+                        Key::Character("]") => b.scale_speed(2.0),
+                        Key::Character("[") => b.scale_speed(0.5),
+                        Key::Character("l") | Key::Character("L") => b.looping = !b.looping,
+                        _ => handled = false,
+                    }
+                    if handled {
+                        return;
+                    }
+                }
                 match event.logical_key.as_ref() {
                     Key::Named(NamedKey::Escape) => event_loop.exit(),
                     Key::Named(NamedKey::Space) => self.paused = !self.paused,

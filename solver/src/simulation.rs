@@ -131,8 +131,11 @@ pub struct StepReport {
     /// Mean and max compression (rho - rho0) / rho0 over the fluid, clamped at 0.
     pub density_error_mean: f32,
     pub density_error_max: f32,
-    /// Particles stopped by the domain box this step (0 unless something leaks).
-    pub clamped: usize,
+    /// Particles that left the domain box this step and were removed: over the
+    /// rim of an open tank (`spilled`), or below the boundary inside its
+    /// footprint, through the floor (`leaked`).
+    pub spilled: usize,
+    pub leaked: usize,
 }
 
 /// Why a step failed.
@@ -462,7 +465,11 @@ impl Simulation {
         // Coupling: the fluid's forces on the bodies during this step go out before the
         // fluid moves, so the rigid side steps while the fluid integrates.
         self.send_body_forces(dt)?;
-        let clamped = self.integrate(dt);
+        let (mut spilled, mut leaked) = (0, 0);
+        if self.integrate(dt) > 0 {
+            (spilled, leaked) = self.remove_outside_domain();
+            self.fit_sort_buffers();
+        }
         let t5 = Instant::now();
         self.t += dt as f64;
         if let Some(e) = self.emitters.as_mut()
@@ -483,7 +490,8 @@ impl Simulation {
             a_max,
             density_error_mean,
             density_error_max,
-            clamped,
+            spilled,
+            leaked,
         };
         self.stats.record(&report);
         self.stats.particle_steps += particles;
@@ -900,8 +908,9 @@ impl Simulation {
 
     /// Steps 6 and 7: symplectic Euler, then the boundary conditions: a particle
     /// that came closer than half a spacing to a boundary sample's surface (within
-    /// the sample's patch) is put back on it with its normal velocity removed, and the
-    /// domain box stops anything that still escapes. Returns how many the box stopped.
+    /// the sample's patch) is put back on it with its normal velocity removed.
+    /// Returns how many particles are outside the domain box now (they leave the
+    /// simulation: `remove_outside_domain`).
     fn integrate(&mut self, dt: f32) -> usize {
         self.last_dt = dt;
         let (lo, hi) = (self.params.domain_min, self.params.domain_max);
@@ -921,7 +930,7 @@ impl Simulation {
             .zip(f.a.par_chunks(BLOCK))
             .enumerate()
             .map(|(blk, ((x_blk, v_blk), a_blk))| {
-                let mut clamped = 0;
+                let mut outside = 0;
                 for (k, ((x, v), a)) in x_blk
                     .iter_mut()
                     .zip(v_blk.iter_mut())
@@ -950,21 +959,50 @@ impl Simulation {
                             }
                         }
                     });
-                    for axis in 0..3 {
-                        if x[axis] < lo[axis] {
-                            x[axis] = lo[axis];
-                            v[axis] = v[axis].max(0.0);
-                            clamped += 1;
-                        } else if x[axis] > hi[axis] {
-                            x[axis] = hi[axis];
-                            v[axis] = v[axis].min(0.0);
-                            clamped += 1;
-                        }
+                    if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
+                        outside += 1;
                     }
                 }
-                clamped
+                outside
             })
             .sum()
+    }
+
+    /// Removes the fluid particles outside the domain box and counts them, as
+    /// spilled (beside or above the static boundary's bounding box: over the rim
+    /// of an open tank) or leaked (below it, inside its footprint: through the
+    /// floor). The order of the rest does not matter: the next step sorts them.
+    fn remove_outside_domain(&mut self) -> (usize, usize) {
+        let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+        let (b_lo, b_hi) = self.boundary.x[..self.boundary.n_static]
+            .iter()
+            .fold((hi, lo), |(a, b), x| (a.min(*x), b.max(*x)));
+        let f = &mut self.fluid;
+        let (mut spilled, mut leaked) = (0, 0);
+        let mut i = 0;
+        while i < f.x.len() {
+            let x = f.x[i];
+            if x.cmpge(lo).all() && x.cmple(hi).all() {
+                i += 1;
+                continue;
+            }
+            let under_footprint =
+                x.y < b_hi.y && x.x >= b_lo.x && x.x <= b_hi.x && x.z >= b_lo.z && x.z <= b_hi.z;
+            if under_footprint {
+                leaked += 1;
+            } else {
+                spilled += 1;
+            }
+            f.x.swap_remove(i);
+            f.v.swap_remove(i);
+            f.a.swap_remove(i);
+            f.rho.swap_remove(i);
+            f.p_over_rho2.swap_remove(i);
+            if f.drho.len() > i {
+                f.drho.swap_remove(i);
+            }
+        }
+        (spilled, leaked)
     }
 
     /// The diagnostic of a blow-up at `particle`; `a` is known only once the

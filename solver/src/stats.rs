@@ -12,8 +12,10 @@ pub struct RunStats {
     /// Sum over steps of the mean compression, and the max compression seen.
     pub density_error_mean_sum: f64,
     pub density_error_max: f32,
-    /// Particle-steps on which the domain box stopped a particle.
-    pub clamped: u64,
+    /// Particles that left the domain (and were removed): spilled over the
+    /// rim of an open tank, or leaked through the floor (`StepReport`).
+    pub spilled: u64,
+    pub leaked: u64,
     /// Fluid particle-steps taken (the count can change with emitters and sinks).
     pub particle_steps: u64,
 }
@@ -24,7 +26,13 @@ impl RunStats {
         self.limits[r.limit.index()] += 1;
         self.density_error_mean_sum += r.density_error_mean as f64;
         self.density_error_max = self.density_error_max.max(r.density_error_max);
-        self.clamped += r.clamped as u64;
+        self.spilled += r.spilled as u64;
+        self.leaked += r.leaked as u64;
+    }
+
+    /// Particles that left the domain, however.
+    pub fn left_domain(&self) -> u64 {
+        self.spilled + self.leaked
     }
 
     pub fn steps(&self) -> usize {

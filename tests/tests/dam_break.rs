@@ -68,7 +68,8 @@ fn surge_front_follows_martin_and_moyce() {
     assert!(compared >= 10, "only {compared} frames fell in 1 <= T <= 3");
     println!("worst front error over 1 <= T <= 3: {:.1} %", 100.0 * worst);
     assert_eq!(
-        sim.stats.clamped, 0,
-        "the domain box should never have to stop a particle"
+        sim.stats.left_domain(),
+        0,
+        "no particle may leave the domain box"
     );
 }

@@ -107,8 +107,9 @@ fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcom
             );
         }
         assert_eq!(
-            sim.stats.clamped, 0,
-            "t = {}: the domain box stopped particles",
+            sim.stats.left_domain(),
+            0,
+            "t = {}: particles left the domain box",
             sim.t
         );
         let compression = sim.stats.density_error_max;
@@ -268,10 +269,11 @@ fn a_two_metre_column_at_two_centimetres_for_five_seconds() {
 fn a_step_past_the_stability_bound_runs_stably_or_stops_with_a_diagnostic() {
     // The acoustic bound is dt = h / (c0 + v_max) (cfl 1); the run takes a fixed
     // step 1.5 times the bound at rest (v_max = 0), so past it throughout.
+    // The domain reaches well above the rim, so the splash stays in the run.
     let c = case(
         0.01,
         [0.5, 0.3, 0.05],
-        0.35,
+        1.0,
         "",
         "[[fluid]]\nshape = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.2, 0.05]\n",
     );
@@ -304,14 +306,22 @@ fn a_step_past_the_stability_bound_runs_stably_or_stops_with_a_diagnostic() {
         None => {
             let worst = sim.stats.density_error_max;
             println!(
-                "dt 1.5 x the bound: ran to 0.5 s, worst compression {:.1} %",
-                100.0 * worst
+                "dt 1.5 x the bound: ran to 0.5 s, worst compression {:.1} %, {} particles left the domain",
+                100.0 * worst,
+                sim.stats.left_domain()
             );
             assert!(sim.fluid.x.iter().all(|x| x.is_finite()));
+            // One particle's peak is chaotic (9-26 % in the stable impacts of
+            // hard_bodies.rs, whose audit bounds it by 20 %); an unstable run grows
+            // without bound, in the mean too. The mean over the run stays near the
+            // 1 % WCSPH keeps.
+            let mean = sim.stats.density_error_mean_sum / sim.stats.steps() as f64;
+            println!("mean compression {:.2} %", 100.0 * mean);
             assert!(
-                worst < 0.10,
-                "compression {:.1} % went undetected",
-                100.0 * worst
+                worst < 0.20 && mean < 0.01,
+                "compression {:.1} % (mean {:.2} %) went undetected",
+                100.0 * worst,
+                100.0 * mean
             );
         }
     }
@@ -353,8 +363,9 @@ fn sloshing_stays_bounded(dx: f64) {
             );
         }
         assert_eq!(
-            sim.stats.clamped, 0,
-            "t = {}: the domain box stopped particles",
+            sim.stats.left_domain(),
+            0,
+            "t = {}: particles left the domain box",
             sim.t
         );
         worst = worst.max(sim.stats.density_error_max);

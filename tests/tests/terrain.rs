@@ -1,5 +1,5 @@
 //! A column falling onto non-smooth heightfield terrain: no particle enters the
-//! terrain, none is lost.
+//! terrain, none is lost through it.
 
 use glam::DVec3;
 use wcsph_tests::{run_frames, scene};
@@ -18,7 +18,10 @@ fn water_stays_above_stepped_terrain() {
     let n0 = sim.fluid.len();
     let mut lowest_margin = f64::INFINITY;
     run_frames(&mut sim, 20.0, scene.output.duration, |sim| {
-        assert_eq!(sim.fluid.len(), n0);
+        // None lost through the terrain or the floor; splash thrown out of the
+        // domain over the rim is counted apart (25 of 3 000 by 0.6 s).
+        assert_eq!(sim.stats.leaked, 0, "t = {}: particles leaked", sim.t);
+        assert_eq!(sim.fluid.len() + sim.stats.spilled as usize, n0);
         for x in &sim.fluid.x {
             let p = x.as_dvec3();
             // The terrain surface, sampled at the spacing: between lattice nodes a
@@ -46,5 +49,8 @@ fn water_stays_above_stepped_terrain() {
             );
         }
     });
-    println!("lowest particle above the terrain: {lowest_margin:.4} m");
+    println!(
+        "lowest particle above the terrain: {lowest_margin:.4} m; {} spilled over the rim",
+        sim.stats.spilled
+    );
 }

@@ -4,12 +4,14 @@
 //! frame it finished.
 
 pub mod atomic;
-pub mod ply;
+pub use common::export::ply;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use common::export::{BODIES_FILE, BODIES_HEADER, DESCRIPTION_FILE, FRAMES_INDEX};
 use common::messages::{BodyState, FluidParticle};
+use common::view::SceneDescription;
 
 /// Creates `dir` (and its parents) and checks that files can be written and
 /// renamed in it, so that a folder that cannot take the output fails before the
@@ -58,7 +60,7 @@ impl Exporter {
     /// of bodies.csv up to it (frames after it are written again as the run
     /// reaches them).
     pub fn resume(&mut self, last: u64) -> Result<(), String> {
-        let index = self.dir.join("frames.csv");
+        let index = self.dir.join(FRAMES_INDEX);
         let text = std::fs::read_to_string(&index)
             .map_err(|e| format!("cannot read {}: {e}", index.display()))?;
         for (n, line) in text.lines().enumerate().skip(1) {
@@ -80,7 +82,7 @@ impl Exporter {
                 index.display()
             ));
         }
-        let bodies = self.dir.join("bodies.csv");
+        let bodies = self.dir.join(BODIES_FILE);
         if bodies.exists() {
             let text = std::fs::read_to_string(&bodies)
                 .map_err(|e| format!("cannot read {}: {e}", bodies.display()))?;
@@ -111,7 +113,15 @@ impl Exporter {
 
     /// Path of frame `frame`'s PLY file.
     pub fn frame_path(dir: &Path, frame: u64) -> PathBuf {
-        dir.join(format!("fluid_{frame:05}.ply"))
+        common::export::frame_path(dir, frame)
+    }
+
+    /// Writes the scene description renderers receive into `DIR/description.toml`,
+    /// so that the folder alone can be played back (`wcsph play DIR`).
+    pub fn write_description(&mut self, description: &SceneDescription) -> Result<(), String> {
+        let text = description.to_toml()?;
+        let path = self.dir.join(DESCRIPTION_FILE);
+        atomic::write(&path, text.as_bytes()).map_err(|e| atomic::explain(&path, &e))
     }
 
     /// Writes one frame and updates the index.
@@ -134,7 +144,7 @@ impl Exporter {
         for (f, t, s) in &self.frames {
             let _ = writeln!(csv, "{f},{t:.9},{s}");
         }
-        let index = self.dir.join("frames.csv");
+        let index = self.dir.join(FRAMES_INDEX);
         atomic::write(&index, csv.as_bytes()).map_err(|e| atomic::explain(&index, &e))
     }
 
@@ -162,8 +172,8 @@ impl Exporter {
     /// orientation, the velocity of its centre of mass and its angular velocity).
     pub fn write_bodies(&mut self, frame: u64, t: f64, states: &[BodyState]) -> Result<(), String> {
         if self.bodies_csv.is_empty() {
-            self.bodies_csv
-                .push_str("frame,t,body,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz\n");
+            self.bodies_csv.push_str(BODIES_HEADER);
+            self.bodies_csv.push('\n');
         }
         for (k, s) in states.iter().enumerate() {
             let [x, y, z] = s.position;
@@ -175,7 +185,7 @@ impl Exporter {
                 "{frame},{t:.9},{k},{x},{y},{z},{qx},{qy},{qz},{qw},{vx},{vy},{vz},{wx},{wy},{wz}"
             );
         }
-        let path = self.dir.join("bodies.csv");
+        let path = self.dir.join(BODIES_FILE);
         atomic::write(&path, self.bodies_csv.as_bytes()).map_err(|e| atomic::explain(&path, &e))
     }
 

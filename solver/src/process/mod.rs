@@ -104,6 +104,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     }
     let setup_time = setup.elapsed();
     if let Some(e) = exporter.as_mut() {
+        e.write_description(&common::view::describe(scene)?)?;
         let meshes = scene
             .body
             .iter()

@@ -24,7 +24,10 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     pub density_error_mean: f64,
     pub density_error_max: f32,
-    pub clamped: u64,
+    /// Particles that left the domain over the rim of an open tank, and below
+    /// the boundary through its floor (`RunStats`).
+    pub spilled: u64,
+    pub leaked: u64,
     pub export: Option<(PathBuf, usize)>,
     pub effects: Vec<String>,
     /// Body names and how they were coupled, when the scene has bodies.
@@ -58,7 +61,8 @@ impl Summary {
                 / wall.as_secs_f64().max(1e-9),
             density_error_mean: sim.stats.density_error_mean(),
             density_error_max: sim.stats.density_error_max,
-            clamped: sim.stats.clamped,
+            spilled: sim.stats.spilled,
+            leaked: sim.stats.leaked,
             export,
             effects: sim
                 .times
@@ -139,11 +143,20 @@ impl fmt::Display for Summary {
             100.0 * self.density_error_mean,
             100.0 * self.density_error_max
         )?;
-        if self.clamped > 0 {
+        if self.spilled > 0 {
             write!(
                 f,
-                "\nwarning        the domain box stopped particles {} times: a boundary leaks or the domain is too small",
-                self.clamped
+                "\nnote           {} particles left the tank over its rim and the domain box, and were removed \
+                 (splash; a larger domain keeps them)",
+                self.spilled
+            )?;
+        }
+        if self.leaked > 0 {
+            write!(
+                f,
+                "\nwarning        {} particles crossed the boundary's floor and left the domain, and were removed: \
+                 a boundary leaks (a finer spacing or a smaller time step, physics.cfl, holds them)",
+                self.leaked
             )?;
         }
         if let Some((dir, n)) = &self.export {

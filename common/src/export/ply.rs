@@ -1,7 +1,7 @@
 //! Binary little-endian PLY with float32 vertex properties `x y z vx vy vz rho p`,
 //! as ParaView, Blender and splashsurf read it.
 
-use common::messages::FluidParticle;
+use crate::messages::FluidParticle;
 
 /// The vertex properties, in order.
 pub const PROPERTIES: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "rho", "p"];

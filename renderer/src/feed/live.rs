@@ -1,8 +1,9 @@
-//! What a renderer receives from a run: the scene description once, then the
+//! A running simulation's services: the scene description once, then the
 //! latest fluid frame and body poses. Reading never blocks the publishers: the
 //! services overwrite a slow subscriber's oldest sample, and the feed keeps only
 //! the newest.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -17,23 +18,28 @@ use common::view::SceneDescription;
 
 type Sub<P, H> = Subscriber<ipc::Service, [P], H>;
 
-pub struct Feed {
+pub struct Live {
     pub description: SceneDescription,
     /// The newest frame's header and particles.
     pub frame: Option<FrameHeader>,
     pub particles: Vec<FluidParticle>,
-    /// The newest body states, one per body of the description.
+    /// The body states of the frame's step, one per body of the description.
     pub bodies: Vec<BodyState>,
+    /// Poses received and not yet older than the frame shown, by step.
+    recent: VecDeque<(u64, Vec<BodyState>)>,
     frames: Sub<FluidParticle, FrameHeader>,
     frames_service: services::FluidFrames,
     poses: Option<(Sub<BodyState, PosesHeader>, services::BodyPoses)>,
     _node: Node<ipc::Service>,
 }
 
+/// Poses kept to pair with frames (steps between two frames are fewer).
+const RECENT_POSES: usize = 1024;
+
 /// How often the feed looks for the description while waiting.
 const POLL: Duration = Duration::from_millis(20);
 
-impl Feed {
+impl Live {
     /// Subscribes to the run's services and waits up to `timeout` for the scene
     /// description (the run may not have started yet), or until `stop` is set.
     pub fn connect(
@@ -95,6 +101,7 @@ impl Feed {
             frame: None,
             particles: Vec::new(),
             bodies: Vec::new(),
+            recent: VecDeque::new(),
             frames,
             frames_service,
             poses,
@@ -131,15 +138,11 @@ impl Feed {
             false
         };
         if let Some((sub, _)) = &self.poses {
-            let mut newest = None;
+            let n = self.description.bodies.len();
             while let Some(s) = sub
                 .receive()
                 .map_err(|e| format!("iceoryx2: cannot receive body poses: {e:?}"))?
             {
-                newest = Some(s);
-            }
-            if let Some(s) = newest {
-                let n = self.description.bodies.len();
                 if s.payload().len() != n || s.user_header().count != n as u64 {
                     return Err(format!(
                         "malformed pose message at step {}: {} poses (header: {}) for {n} bodies",
@@ -148,11 +151,38 @@ impl Feed {
                         s.user_header().count
                     ));
                 }
-                self.bodies.clear();
-                self.bodies.extend_from_slice(s.payload());
+                if self.recent.len() == RECENT_POSES {
+                    self.recent.pop_front();
+                }
+                self.recent
+                    .push_back((s.user_header().step, s.payload().to_vec()));
             }
+            // Poses that arrive after their frame change the picture too.
+            return Ok(self.pair_poses() || fresh);
         }
         Ok(fresh)
+    }
+
+    /// Takes the poses of the shown frame's step (a frame after step n is drawn
+    /// with the poses at step n, as the export pairs them), else the newest
+    /// before it; drops the older ones.
+    fn pair_poses(&mut self) -> bool {
+        let step = match self.frame {
+            Some(h) => h.step,
+            None => u64::MAX,
+        };
+        let pick = self
+            .recent
+            .iter()
+            .rposition(|(s, _)| *s == step)
+            .or_else(|| self.recent.iter().rposition(|(s, _)| *s <= step));
+        let Some(k) = pick else { return false };
+        let changed = self.bodies != self.recent[k].1;
+        if changed {
+            self.bodies.clone_from(&self.recent[k].1);
+        }
+        self.recent.drain(..k);
+        changed
     }
 
     /// Whether the solver's frame publisher is closed (the run is over).
