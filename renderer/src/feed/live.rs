@@ -175,7 +175,9 @@ impl Live {
             .recent
             .iter()
             .rposition(|(s, _)| *s == step)
-            .or_else(|| self.recent.iter().rposition(|(s, _)| *s <= step));
+            .or_else(|| self.recent.iter().rposition(|(s, _)| *s <= step))
+            // Poses of earlier steps missed (before the subscription): the oldest kept.
+            .or_else(|| (!self.recent.is_empty()).then_some(0));
         let Some(k) = pick else { return false };
         let changed = self.bodies != self.recent[k].1;
         if changed {
