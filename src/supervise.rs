@@ -435,26 +435,22 @@ fn headless_renderer(args: &RunArgs) -> bool {
 /// Where the PNG frames drawn after the run go: the frame folder a headless
 /// renderer would have used.
 fn frames_after_run_out(args: &RunArgs) -> Option<PathBuf> {
-    frames_after_run(args).then(|| {
-        args.view.out.clone().unwrap_or_else(|| {
-            args.export
-                .as_ref()
-                .map(|e| e.join("frames"))
-                .unwrap_or_else(|| PathBuf::from("out/frames"))
-        })
+    frames_after_run(args).then(|| frame_folder(args))
+}
+
+/// The folder for PNG frames: --out, else FRAMES under the export, else out/frames.
+fn frame_folder(args: &RunArgs) -> PathBuf {
+    args.view.out.clone().unwrap_or_else(|| {
+        args.export
+            .as_ref()
+            .map(|e| e.join("frames"))
+            .unwrap_or_else(|| PathBuf::from("out/frames"))
     })
 }
 
 /// The headless renderer's frame folder, when the run has one.
 fn renderer_out(args: &RunArgs) -> Option<PathBuf> {
-    headless_renderer(args).then(|| {
-        args.view.out.clone().unwrap_or_else(|| {
-            args.export
-                .as_ref()
-                .map(|e| e.join("frames"))
-                .unwrap_or_else(|| PathBuf::from("out/frames"))
-        })
-    })
+    headless_renderer(args).then(|| frame_folder(args))
 }
 
 /// The renderer process the run asks for, if any.

@@ -26,7 +26,7 @@ pub struct HeadlessOptions {
     pub connect_timeout: Duration,
 }
 
-/// What a headless session did.
+/// What a headless renderer did.
 #[derive(Debug)]
 pub struct HeadlessReport {
     pub written: u64,

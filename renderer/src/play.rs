@@ -79,13 +79,14 @@ pub fn play_headless(opts: &PlayOptions, stop: &AtomicBool) -> Result<PlayReport
             "--from {from} --to {to} lies outside the export's t = {first} to {last} s"
         ));
     }
-    if let Some(v) = &opts.video {
-        if crate::video::extension_is_gif(v) && fps > crate::video::GIF_MAX_FPS {
-            eprintln!(
-                "warning: GIF players show at most {} frames/s; {fps} frames/s may play slowly (try --fps 30)",
-                crate::video::GIF_MAX_FPS
-            );
-        }
+    if let Some(v) = &opts.video
+        && crate::video::extension_is_gif(v)
+        && fps > crate::video::GIF_MAX_FPS
+    {
+        eprintln!(
+            "warning: GIF players show at most {} frames/s; {fps} frames/s may play slowly (try --fps 30)",
+            crate::video::GIF_MAX_FPS
+        );
     }
     if let Some(out) = &opts.out {
         std::fs::create_dir_all(out)

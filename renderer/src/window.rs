@@ -75,7 +75,7 @@ pub fn run_window(
     opts: &WindowOptions,
     stop: &AtomicBool,
 ) -> Result<u64, String> {
-    let feed = Feed::Live(Live::connect(prefix, opts.connect_timeout, stop)?);
+    let feed = Feed::Live(Box::new(Live::connect(prefix, opts.connect_timeout, stop)?));
     show(feed, opts, stop)
 }
 

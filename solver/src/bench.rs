@@ -160,7 +160,7 @@ pub fn measure(
 
 /// The CPU the figures come from (its model name, family and model number from
 /// `/proc/cpuinfo`) and the lanes the search and the pressure pass use: hosts
-/// differ between sessions, so figures compare only within one host.
+/// differ and drift from run to run, so figures compare only within one host.
 fn machine() -> String {
     let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let field = |key: &str| {

@@ -1,7 +1,7 @@
 //! wcsph-solver: the weakly compressible SPH fluid solver.
 //!
 //! The step ([`simulation::Simulation::step`]) follows the thesis's Algorithm 3.1
-//! (../shared/seed/NOTES.md, equations 1 and 5-9); boundaries follow Akinci et
+//! (docs/theory.md, equations 1 and 5-9); boundaries follow Akinci et
 //! al. 2012. The fluid process ([`process`]) runs a scene, exports frames and
 //! publishes them over iceoryx2.
 

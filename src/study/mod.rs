@@ -1,4 +1,4 @@
-//! `wcsph study`: what accuracy costs in time, measured on this code (issue 5).
+//! `wcsph study`: what accuracy costs in time, measured on this code.
 //!
 //! Three cases, each against its reference ([`cases`]): the dam break's front,
 //! a settled tank's pressure, a floating box's draft. Each is refined (three

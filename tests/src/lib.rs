@@ -85,3 +85,28 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// Whether a GPU adapter exists (lavapipe counts); outside CI its absence skips
+/// the renderer's tests, in CI (`CI=true`) it fails them.
+pub fn have_gpu() -> bool {
+    match renderer::Gpu::headless() {
+        Ok(_) => true,
+        Err(e) if std::env::var("CI").as_deref() != Ok("true") => {
+            eprintln!("skipped: {e}");
+            false
+        }
+        Err(e) => panic!("CI needs a GPU adapter: {e}"),
+    }
+}
+
+/// The RGBA pixels and size of a PNG file.
+pub fn read_png(path: &Path) -> ((u32, u32), Vec<u8>) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    ((info.width, info.height), buf)
+}

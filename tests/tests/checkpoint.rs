@@ -1,4 +1,4 @@
-//! Checkpoints (issue 6): a run that writes a checkpoint every K steps, killed
+//! Checkpoints: a run that writes a checkpoint every K steps, killed
 //! with SIGKILL mid-run (every process of it), continues with `wcsph resume DIR`
 //! and writes exactly the frames of the uninterrupted run, byte for byte; a
 //! changed scene or a missing checkpoint is refused with a clear error.

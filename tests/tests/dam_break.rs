@@ -4,9 +4,9 @@
 
 use wcsph_tests::{root, run_frames, scene};
 
-/// (T, Z) rows of ../shared/reference/martin_moyce_1952_front.csv.
+/// (T, Z) rows of scenes/reference/martin_moyce_1952_front.csv.
 fn reference() -> Vec<(f64, f64)> {
-    let path = root().join("../shared/reference/martin_moyce_1952_front.csv");
+    let path = root().join("scenes/reference/martin_moyce_1952_front.csv");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with('T'))

@@ -1,4 +1,4 @@
-//! A full disk during export (issue 6): the export folder is a 256 KiB tmpfs
+//! A full disk during export: the export folder is a 256 KiB tmpfs
 //! (in a user and mount namespace, `unshare -rm`), which fills after a few
 //! frames of the dam break. The run stops with an error that says the disk is
 //! full, and every frame frames.csv lists is complete: a PLY whose header's

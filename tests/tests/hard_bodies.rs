@@ -1,4 +1,4 @@
-//! Hard cases with bodies (issue 6), run with the real processes (`wcsph run`,
+//! Hard cases with bodies, run with the real processes (`wcsph run`,
 //! fluid and rigid process over iceoryx2) and audited from what they exported:
 //! every frame's particles (PLY) and bodies (bodies.csv, with velocities). Each
 //! case asserts: all values finite; no fluid particle through the tank (one

@@ -1,4 +1,4 @@
-//! Hard cases that stay numerically stable (issue 6). Each run is watched frame
+//! Hard cases that stay numerically stable. Each run is watched frame
 //! by frame for what users of SPH tools report: no NaN or infinity, no fluid
 //! particle outside the tank or stopped by the domain box (a leak), the largest
 //! density deviation under a stated bound, and a total energy that never grows

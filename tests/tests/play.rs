@@ -5,19 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-use wcsph_tests::{root, temp_dir, wcsph_bin};
-
-/// Whether a GPU adapter exists (lavapipe counts); outside CI its absence skips.
-fn have_gpu() -> bool {
-    match renderer::Gpu::headless() {
-        Ok(_) => true,
-        Err(e) if std::env::var("CI").as_deref() != Ok("true") => {
-            eprintln!("skipped: {e}");
-            false
-        }
-        Err(e) => panic!("CI needs a GPU adapter: {e}"),
-    }
-}
+use wcsph_tests::{have_gpu, read_png, root, temp_dir, wcsph_bin};
 
 /// A small dam break with one floating box: 9 frames after the first, at 30
 /// frames per second (0.3 s).
@@ -93,17 +81,6 @@ fn play(export: &Path, out: &Path, extra: &[&str]) -> (Output, String) {
     output(&mut wcsph(&args))
 }
 
-fn png(path: &Path) -> Vec<u8> {
-    let decoder = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
-    ));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
-    buf
-}
-
 /// (image, frame) rows of a replay's played.csv.
 fn played(out: &Path) -> Vec<(u64, u64)> {
     let text = std::fs::read_to_string(out.join("played.csv")).unwrap();
@@ -146,7 +123,7 @@ fn a_replayed_frame_is_the_live_renderers_picture() {
         if !name.starts_with("frame_") || !name.ends_with(".png") {
             continue;
         }
-        let (a, b) = (png(&path), png(&replayed.join(&name)));
+        let (a, b) = (read_png(&path).1, read_png(&replayed.join(&name)).1);
         assert_eq!(a.len(), b.len(), "{name}");
         // The same particles, poses and time through the same renderer. A few
         // pixels may differ (measured: under ten, by up to 42 levels, in one
@@ -201,6 +178,19 @@ fn every_frame_of_an_export_is_drawn_once_at_its_frame_rate() {
     );
     assert!(status.status.success(), "{text}");
     assert_eq!(played(&half), vec![(0, 3), (1, 5), (2, 7), (3, 9)]);
+    // Spans and rates that draw nothing are named before anything is drawn.
+    for (args, says) in [
+        (&["--from", "0.3", "--to", "0.1"][..], "not a time span"),
+        (
+            &["--from", "5", "--to", "6"][..],
+            "lies outside the export's",
+        ),
+        (&["--fps", "0"][..], "must be a positive number"),
+    ] {
+        let (status, text) = play(&export, &dir.join("bad"), args);
+        assert!(!status.status.success(), "{args:?}: {text}");
+        assert!(text.contains(says), "{args:?}: {text}");
+    }
 }
 
 #[test]
@@ -326,4 +316,16 @@ fn play_names_what_is_missing() {
     ]));
     assert!(!out.status.success());
     assert!(text.contains("unknown video format"), "{text}");
+    // A run's video is played from its export: without one, the fix is named
+    // before the run starts.
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let (out, text) = output(&mut wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--video",
+        dir.join("v.gif").to_str().unwrap(),
+    ]));
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("add --export DIR"), "{text}");
 }

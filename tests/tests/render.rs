@@ -7,19 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wcsph_tests::{root, temp_dir, wcsph_bin};
-
-/// Whether a GPU adapter exists (lavapipe counts); outside CI its absence skips.
-fn have_gpu() -> bool {
-    match renderer::Gpu::headless() {
-        Ok(_) => true,
-        Err(e) if std::env::var("CI").as_deref() != Ok("true") => {
-            eprintln!("skipped: {e}");
-            false
-        }
-        Err(e) => panic!("CI needs a GPU adapter: {e}"),
-    }
-}
+use wcsph_tests::{have_gpu, read_png, root, temp_dir, wcsph_bin};
 
 /// A small dam break: 20 x 20 x 5 particles, 0.4 s at 30 frames per second.
 const SCENE: &str = r#"
@@ -80,13 +68,8 @@ fn frames(dir: &Path) -> Vec<(PathBuf, (u32, u32), Vec<u8>)> {
     paths
         .into_iter()
         .map(|p| {
-            let decoder =
-                png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&p).unwrap()));
-            let mut reader = decoder.read_info().unwrap();
-            let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-            let info = reader.next_frame(&mut buf).unwrap();
-            buf.truncate(info.buffer_size());
-            (p, (info.width, info.height), buf)
+            let (size, pixels) = read_png(&p);
+            (p, size, pixels)
         })
         .collect()
 }

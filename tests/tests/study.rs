@@ -1,4 +1,4 @@
-//! The accuracy study's quick mode (issue 5): each case at two spacings, the
+//! The accuracy study's quick mode: each case at two spacings, the
 //! second half the first. Refinement must lower each case's error against its
 //! reference (Martin & Moyce's front, rho0 g (H - y), Archimedes' draft), and the
 //! report must hold its tables, plots and raw results.

@@ -89,7 +89,7 @@ impl Player {
 }
 
 pub enum Feed {
-    Live(Live),
+    Live(Box<Live>),
     Replay(Box<Player>),
 }
 

@@ -32,6 +32,8 @@ pub struct Replay {
     pub description: SceneDescription,
     /// The frames in the order written (`frames.csv`).
     pub index: Vec<FrameRow>,
+    /// Frames per second the run was exported at.
+    fps: f64,
     bodies: BodyPoses,
     loader: Loader,
 }
@@ -73,6 +75,7 @@ impl Replay {
         Ok(Self {
             dir: dir.to_path_buf(),
             description,
+            fps: export_fps(&index),
             index,
             bodies,
             loader: Loader::start(paths),
@@ -92,17 +95,9 @@ impl Replay {
         &self.bodies.problems
     }
 
-    /// Frames per second the run was exported at (the median interval of the
-    /// index; 1 frame: 1).
+    /// Frames per second the run was exported at.
     pub fn fps(&self) -> f64 {
-        let mut dts: Vec<f64> = self.index.windows(2).map(|w| w[1].t - w[0].t).collect();
-        dts.retain(|d| *d > 0.0);
-        if dts.is_empty() {
-            return 1.0;
-        }
-        dts.sort_by(f64::total_cmp);
-        // Frame times are written to nine decimals: round what they give.
-        (1e3 / dts[dts.len() / 2]).round() / 1e3
+        self.fps
     }
 
     /// The position in the index of the last frame at or before `t` (the first
@@ -133,6 +128,18 @@ impl Replay {
             .map_err(|e| format!("frame {}: {e}", row.frame))?;
         Ok((particles, bodies))
     }
+}
+
+/// The frame rate of an index: one over its median interval, rounded to a
+/// thousandth (frame times are written to nine decimals); 1 for one frame.
+fn export_fps(index: &[FrameRow]) -> f64 {
+    let mut dts: Vec<f64> = index.windows(2).map(|w| w[1].t - w[0].t).collect();
+    dts.retain(|d| *d > 0.0);
+    if dts.is_empty() {
+        return 1.0;
+    }
+    dts.sort_by(f64::total_cmp);
+    (1e3 / dts[dts.len() / 2]).round() / 1e3
 }
 
 /// What the reader thread and its consumer share.
