@@ -110,3 +110,70 @@ pub fn read_png(path: &Path) -> ((u32, u32), Vec<u8>) {
     buf.truncate(info.buffer_size());
     ((info.width, info.height), buf)
 }
+
+/// An X server of its own (Xvfb) for window tests, stopped when dropped.
+pub struct VirtualDisplay {
+    server: std::process::Child,
+    number: u32,
+}
+
+impl VirtualDisplay {
+    /// Starts Xvfb on a display numbered after this process; `None` (the test
+    /// skips) where Xvfb is not installed, which CI (`CI=true`) does not allow.
+    pub fn start() -> Option<Self> {
+        use std::process::{Command, Stdio};
+        if Command::new("Xvfb")
+            .arg("-help")
+            .stderr(Stdio::null())
+            .status()
+            .is_err()
+        {
+            assert_ne!(
+                std::env::var("CI").as_deref(),
+                Ok("true"),
+                "CI needs Xvfb (package xvfb)"
+            );
+            eprintln!("skipped: no Xvfb; install the package xvfb");
+            return None;
+        }
+        // Distinct per test binary and test: the process id and a counter.
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let number = 100 + (std::process::id() * 7 + k) % 800;
+        let server = Command::new("Xvfb")
+            .args([
+                format!(":{number}").as_str(),
+                "-screen",
+                "0",
+                "640x480x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb starts");
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
+        let start = std::time::Instant::now();
+        while !socket.exists() {
+            assert!(
+                start.elapsed() < std::time::Duration::from_secs(10),
+                "Xvfb did not start"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        Some(Self { server, number })
+    }
+
+    /// The value of DISPLAY for it.
+    pub fn display(&self) -> String {
+        format!(":{}", self.number)
+    }
+}
+
+impl Drop for VirtualDisplay {
+    fn drop(&mut self) {
+        let _ = self.server.kill();
+        let _ = self.server.wait();
+    }
+}

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-use wcsph_tests::{have_gpu, read_png, root, temp_dir, wcsph_bin};
+use wcsph_tests::{VirtualDisplay, have_gpu, read_png, root, temp_dir, wcsph_bin};
 
 /// A small dam break with one floating box: 9 frames after the first, at 30
 /// frames per second (0.3 s).
@@ -271,6 +271,32 @@ fn a_run_makes_a_video_of_itself() {
     // 30 frames/s as exported (at most 30): all ten frames.
     assert_eq!(gif_frames(&video), 10);
     assert!(export.join("description.toml").is_file());
+}
+
+#[test]
+fn an_export_plays_in_a_window_under_a_virtual_display() {
+    if !have_gpu() {
+        return;
+    }
+    let Some(x) = VirtualDisplay::start() else {
+        return;
+    };
+    let dir = temp_dir("play_window");
+    let export = export(&dir, &["--renderer", "none"]);
+    let (out, text) = output(
+        wcsph(&[
+            "play",
+            export.to_str().unwrap(),
+            "--size",
+            "320x240",
+            "--frames",
+            "5",
+            "--loop",
+        ])
+        .env("DISPLAY", x.display()),
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("window closed after 5 frames"), "{text}");
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wcsph_tests::{have_gpu, read_png, root, temp_dir, wcsph_bin};
+use wcsph_tests::{VirtualDisplay, have_gpu, read_png, root, temp_dir, wcsph_bin};
 
 /// A small dam break: 20 x 20 x 5 particles, 0.4 s at 30 frames per second.
 const SCENE: &str = r#"
@@ -208,59 +208,14 @@ fn a_renderer_that_hangs_does_not_hold_the_simulation_up() {
 }
 
 /// Kills the X server when the test ends, however it ends.
-struct XServer(std::process::Child);
-
-impl Drop for XServer {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn a_window_presents_frames_under_a_virtual_display() {
     if !have_gpu() {
         return;
     }
-    if Command::new("Xvfb")
-        .arg("-help")
-        .stderr(Stdio::null())
-        .status()
-        .is_err()
-    {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "CI needs Xvfb (package xvfb)"
-        );
-        eprintln!("skipped: no Xvfb; install the package xvfb");
+    let Some(x) = VirtualDisplay::start() else {
         return;
-    }
-    let display = 100 + std::process::id() % 800;
-    let _x = XServer(
-        Command::new("Xvfb")
-            .args([
-                format!(":{display}").as_str(),
-                "-screen",
-                "0",
-                "640x480x24",
-                "-nolisten",
-                "tcp",
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    let socket = PathBuf::from(format!("/tmp/.X11-unix/X{display}"));
-    let start = Instant::now();
-    while !socket.exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(10),
-            "Xvfb did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    };
     let dir = temp_dir("render_window");
     let scene = scene_file(&dir);
     let out = wcsph(&[
@@ -274,7 +229,7 @@ fn a_window_presents_frames_under_a_virtual_display() {
         "--frames",
         "5",
     ])
-    .env("DISPLAY", format!(":{display}"))
+    .env("DISPLAY", x.display())
     .output()
     .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
