@@ -59,6 +59,9 @@ pub fn play_headless(opts: &PlayOptions, stop: &AtomicBool) -> Result<PlayReport
     for p in replay.problems() {
         eprintln!("warning: {p}; that row is ignored");
     }
+    if let Some(note) = replay.incomplete() {
+        eprintln!("note: {note}");
+    }
     let fps = opts.fps.unwrap_or_else(|| replay.fps());
     if !(fps.is_finite() && fps > 0.0) {
         return Err(format!(

@@ -93,6 +93,9 @@ pub fn play_window(
     for p in replay.problems() {
         eprintln!("warning: {p}; that row is ignored");
     }
+    if let Some(note) = replay.incomplete() {
+        eprintln!("note: {note}");
+    }
     let mut player = Player::new(replay);
     player.playback.looping = looping;
     player.playback.speed = speed;

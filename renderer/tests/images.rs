@@ -40,6 +40,9 @@ fn description(eye: [f32; 3], target: [f32; 3], w: f32) -> SceneDescription {
         domain_min: [-w, 0.0, -w],
         domain_max: [w, 2.0 * w, w],
         spacing: SPACING,
+        fps: 30.0,
+        duration: 1.0,
+        frames: 31,
         particle_radius: DRAW_RADIUS * SPACING,
         camera: Camera {
             eye,

@@ -102,8 +102,7 @@ mod tests {
 
     #[test]
     fn sixteen_lanes_match_the_sum_over_every_pair() {
-        if !crate::search_avx512::available() {
-            eprintln!("the sixteen-lane extrapolation is not tested: this CPU has no AVX-512F");
+        if !crate::search_avx512::lanes_for_test("the sixteen-lane extrapolation") {
             return;
         }
         let h = 0.08;

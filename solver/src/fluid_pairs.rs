@@ -311,9 +311,7 @@ mod tests {
     /// CPU has AVX-512F.
     fn assert_both_widths_match_loop(inputs: PairInputs<'_>, lists: &NeighbourLists) {
         assert_lanes_match_loop(&inputs, lists);
-        let mut sixteen = NeighbourLists::default();
-        sixteen.wide_lanes = Some(true);
-        if sixteen.wide() {
+        if crate::search_avx512::lanes_for_test("the sixteen-lane sums") {
             assert_lanes_match_loop(
                 &PairInputs {
                     wide: true,
@@ -321,8 +319,6 @@ mod tests {
                 },
                 lists,
             );
-        } else {
-            eprintln!("the sixteen-lane sums are not tested: this CPU has no AVX-512F");
         }
     }
 

@@ -313,8 +313,7 @@ mod tests {
     #[test]
     fn sixteen_lane_kernels_match_the_scalar_ones() {
         use std::arch::x86_64::*;
-        if !crate::search_avx512::available() {
-            eprintln!("skipped: this CPU has no AVX-512F");
+        if !crate::search_avx512::lanes_for_test("the sixteen-lane kernels") {
             return;
         }
         #[target_feature(enable = "avx512f")]

@@ -884,10 +884,9 @@ mod tests {
                 wide_lanes: Some(wide),
                 ..Default::default()
             };
-            if lists.wide() == wide {
+            if !wide || crate::search_avx512::lanes_for_test("the sixteen-lane search") {
+                assert_eq!(lists.wide(), wide);
                 search_agrees_with_brute_force(lists);
-            } else {
-                eprintln!("the sixteen-lane search is not tested: this CPU has no AVX-512F");
             }
         }
     }

@@ -222,6 +222,24 @@ pub(crate) fn available() -> bool {
     *HAS.get_or_init(|| std::arch::is_x86_feature_detected!("avx512f"))
 }
 
+/// For the tests of the sixteen lanes: whether they can run on this CPU.
+/// Without AVX-512F they are skipped, saying so, unless `WCSPH_REQUIRE_LANES=16`
+/// (CI sets it where the CPU has AVX-512F), which turns the skip into a failure,
+/// so that the sixteen-lane tests cannot pass without running.
+#[cfg(test)]
+pub(crate) fn lanes_for_test(what: &str) -> bool {
+    if available() {
+        return true;
+    }
+    assert_ne!(
+        std::env::var("WCSPH_REQUIRE_LANES").as_deref(),
+        Ok("16"),
+        "WCSPH_REQUIRE_LANES=16, but this CPU has no AVX-512F: {what} cannot run"
+    );
+    eprintln!("skipped: this CPU has no AVX-512F: {what} is not tested");
+    false
+}
+
 /// Whether the sixteen lanes are wanted: yes unless `WCSPH_LANES=4` asks for
 /// the four SSE2 lanes (a benchmarking switch; README, Benchmark). Any other
 /// value is reported once and means sixteen.

@@ -1240,8 +1240,7 @@ mod tests {
     #[test]
     fn boundary_terms_agree_in_both_lane_widths() {
         use crate::boundary_pairs::{BoundaryInputs, Particle, boundary_acceleration};
-        if !crate::search_avx512::available() {
-            eprintln!("skipped: this CPU has no AVX-512F, so only one lane width runs");
+        if !crate::search_avx512::lanes_for_test("the sixteen-lane boundary terms") {
             return;
         }
         let text = r#"

@@ -191,6 +191,15 @@ fn every_frame_of_an_export_is_drawn_once_at_its_frame_rate() {
         assert!(!status.status.success(), "{args:?}: {text}");
         assert!(text.contains(says), "{args:?}: {text}");
     }
+    // An export cut short (a run stopped early) plays, with a note saying so.
+    assert!(!text.contains("stopped early"), "{text}");
+    let index = export.join("frames.csv");
+    let rows = std::fs::read_to_string(&index).unwrap();
+    let kept: Vec<&str> = rows.lines().take(10).collect();
+    std::fs::write(&index, kept.join("\n") + "\n").unwrap();
+    let (status, text) = play(&export, &dir.join("short"), &[]);
+    assert!(status.status.success(), "{text}");
+    assert!(text.contains("lists 9 of the run's 10 frames"), "{text}");
 }
 
 #[test]

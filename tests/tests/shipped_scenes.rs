@@ -46,7 +46,7 @@ fn no_shipped_scene_leaks_in_its_first_half_second() {
         while sim.t < until - 1e-12 {
             sim.step(until - sim.t)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            if sim.step % 20 == 0 || sim.t >= until - 1e-12 {
+            if sim.step.is_multiple_of(20) || sim.t >= until - 1e-12 {
                 let under = sim
                     .fluid
                     .x

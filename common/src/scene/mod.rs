@@ -585,6 +585,18 @@ pub struct Output {
     pub fps: f64,
 }
 
+impl Output {
+    /// The number of the last frame: frame k is at t = k / fps, up to the duration.
+    pub fn last_frame(&self) -> u64 {
+        (self.duration / (1.0 / self.fps) + 1e-9).floor() as u64
+    }
+
+    /// The frames a whole run writes, frame 0 (the initial state) included.
+    pub fn frame_count(&self) -> u64 {
+        self.last_frame() + 1
+    }
+}
+
 impl Default for Output {
     fn default() -> Self {
         Self {

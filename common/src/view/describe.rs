@@ -92,6 +92,9 @@ pub fn describe(scene: &Scene) -> Result<SceneDescription, String> {
         domain_min: lo.to_array(),
         domain_max: hi.to_array(),
         spacing: scene.spacing as f32,
+        fps: scene.output.fps,
+        duration: scene.output.duration,
+        frames: scene.output.frame_count(),
         particle_radius: super::DRAW_RADIUS * scene.spacing as f32,
         camera: Camera {
             eye: eye.to_array(),

@@ -16,7 +16,7 @@ pub use meshes::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
 use serde::{Deserialize, Serialize};
 
 /// Version of the description's fields; bumped on any change.
-pub const DESCRIPTION_VERSION: u32 = 2;
+pub const DESCRIPTION_VERSION: u32 = 3;
 
 /// Drawn particle radius over the particle spacing: just over half the face
 /// diagonal of a lattice cell, so that a lattice of spheres is closed.
@@ -34,6 +34,12 @@ pub struct SceneDescription {
     pub domain_max: [f32; 3],
     /// Particle spacing, m: each fluid particle stands for a cube of this edge.
     pub spacing: f32,
+    /// What the run will send (version 3): frames per simulated second, the
+    /// simulated time it ends at, s, and the number of frames, frame 0 (the
+    /// initial state) included. A run stopped early sends fewer.
+    pub fps: f64,
+    pub duration: f64,
+    pub frames: u64,
     /// Radius a fluid particle is drawn with, m ([`DRAW_RADIUS`] spacings: spheres
     /// on the spacing's lattice then leave no holes in the surface).
     pub particle_radius: f32,

@@ -90,6 +90,19 @@ impl Replay {
         self.index.is_empty()
     }
 
+    /// A note when the export holds fewer frames than the run was to write (it
+    /// stopped early, or is still being written).
+    pub fn incomplete(&self) -> Option<String> {
+        let want = self.description.frames as usize;
+        (self.len() < want).then(|| {
+            format!(
+                "{} lists {} of the run's {want} frames: it stopped early or is still running",
+                self.dir.join(export::FRAMES_INDEX).display(),
+                self.len()
+            )
+        })
+    }
+
     /// Lines of `bodies.csv` that could not be read.
     pub fn problems(&self) -> &[String] {
         &self.bodies.problems

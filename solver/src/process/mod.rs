@@ -115,7 +115,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     }
     let duration = scene.output.duration;
     let frame_dt = 1.0 / scene.output.fps;
-    let frames_total = (duration / frame_dt + 1e-9).floor() as u64;
+    let frames_total = scene.output.last_frame();
     let mut particles: Vec<FluidParticle> = Vec::with_capacity(sim.fluid.len());
     let mut frame = resumed.map_or(0, |(_, frame)| frame);
     let mut emit =
