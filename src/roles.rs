@@ -397,10 +397,10 @@ fn bench_render(target: usize, args: &BenchArgs) -> Result<(), String> {
         args.steps.clamp(1, 50)
     );
     for (pass, d) in &t.passes {
-        println!("  {:<16} {:>8.1} ms", pass.name(), d.as_secs_f64() * 1e3);
+        println!("  {:<22} {:>8.1} ms", pass.name(), d.as_secs_f64() * 1e3);
     }
     println!(
-        "  {:<16} {:>8.1} ms  ({:.1} frames/s)",
+        "  {:<22} {:>8.1} ms  ({:.1} frames/s)",
         "frame",
         t.total.as_secs_f64() * 1e3,
         1.0 / t.total.as_secs_f64()

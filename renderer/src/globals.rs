@@ -76,6 +76,7 @@ pub struct Globals {
     params: [f32; 4],
     flags: [u32; 4],
     fluid: [f32; 4],
+    water_viewport: [f32; 4],
 }
 
 fn v4(v: [f32; 3], w: f32) -> [f32; 4] {
@@ -87,6 +88,8 @@ pub struct PassSwitches {
     pub shadows: bool,
     pub thickness: bool,
     pub shadow_map_size: u32,
+    /// Size of the water buffers.
+    pub water_size: (u32, u32),
 }
 
 impl Globals {
@@ -127,7 +130,8 @@ impl Globals {
             params: [
                 desc.particle_radius,
                 w.smoothing,
-                desc.shadow_softness,
+                // Stated in texels of a 2048-texel map (docs/protocol.md).
+                desc.shadow_softness * switches.shadow_map_size as f32 / 2048.0,
                 switches.shadow_map_size as f32,
             ],
             flags: [
@@ -144,6 +148,12 @@ impl Globals {
                 desc.spacing,
                 0.0,
                 0.0,
+            ],
+            water_viewport: [
+                switches.water_size.0 as f32,
+                switches.water_size.1 as f32,
+                1.0 / switches.water_size.0.max(1) as f32,
+                1.0 / switches.water_size.1.max(1) as f32,
             ],
         }
     }

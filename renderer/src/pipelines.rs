@@ -6,17 +6,21 @@ pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSr
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub const LINEAR_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub const THICKNESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The surface pass's output: eye-space normal and linear depth.
+pub const SURFACE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 const GLOBALS: &str = include_str!("shaders/globals.wgsl");
 const SHADOW_LOOKUP: &str = include_str!("shaders/shadow_lookup.wgsl");
 const MESH: &str = include_str!("shaders/mesh.wgsl");
 const PARTICLES: &str = include_str!("shaders/particles.wgsl");
 const SMOOTH: &str = include_str!("shaders/smooth.wgsl");
+const SURFACE: &str = include_str!("shaders/surface.wgsl");
 const COMPOSITE: &str = include_str!("shaders/composite.wgsl");
 
-/// A fluid particle as an instance: its position, the first 12 of its 32 bytes.
+/// A fluid particle as an instance: its centre (the renderer uploads the
+/// centres alone, the water's first, then the spray and foam).
 pub const PARTICLE_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: std::mem::size_of::<common::messages::FluidParticle>() as u64,
+    array_stride: std::mem::size_of::<[f32; 3]>() as u64,
     step_mode: wgpu::VertexStepMode::Instance,
     attributes: &wgpu::vertex_attr_array![0 => Float32x3],
 };
@@ -88,9 +92,10 @@ impl Layouts {
                     texture_entry(0, wgpu::TextureSampleType::Float { filterable: true }),
                     texture_entry(1, UNFILTERED),
                     texture_entry(2, UNFILTERED),
-                    texture_entry(3, UNFILTERED),
+                    texture_entry(3, wgpu::TextureSampleType::Float { filterable: true }),
                     sampler_entry(4, wgpu::SamplerBindingType::Filtering),
                     texture_entry(5, wgpu::TextureSampleType::Depth),
+                    texture_entry(6, wgpu::TextureSampleType::Depth),
                 ],
             ),
         }
@@ -107,7 +112,9 @@ pub struct Pipelines {
     pub fluid_depth: wgpu::RenderPipeline,
     pub smooth_horizontal: Option<wgpu::RenderPipeline>,
     pub smooth_vertical: Option<wgpu::RenderPipeline>,
+    pub surface: wgpu::RenderPipeline,
     pub composite: wgpu::RenderPipeline,
+    pub diffuse: wgpu::RenderPipeline,
     pub shadow_map_view: wgpu::RenderPipeline,
 }
 
@@ -210,6 +217,10 @@ pub struct Enabled {
     pub shadows: bool,
     pub thickness: bool,
     pub smoothing: bool,
+    /// One pass writes the water's depth and thickness (the device blends
+    /// 32-bit float targets); otherwise a depth buffer finds the nearest sphere
+    /// and the thickness has a pass of its own.
+    pub fused_water: bool,
 }
 
 impl Pipelines {
@@ -270,7 +281,7 @@ impl Pipelines {
             fs: Some("fs_sky"),
             buffers: &[],
             targets: &colour,
-            depth: Some(depth_state(false, wgpu::CompareFunction::Always, false)),
+            depth: Some(depth_state(false, wgpu::CompareFunction::LessEqual, false)),
             cull: None,
         });
         let mesh = b.build(Spec {
@@ -292,7 +303,16 @@ impl Pipelines {
             },
             alpha: wgpu::BlendComponent::OVER,
         };
-        let thickness = enabled.thickness.then(|| {
+        let max = wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Max,
+        };
+        let nearest = wgpu::BlendState {
+            color: max,
+            alpha: max,
+        };
+        let thickness = (enabled.thickness && !enabled.fused_water).then(|| {
             b.build(Spec {
                 label: "thickness",
                 layout: &only_globals,
@@ -301,21 +321,47 @@ impl Pipelines {
                 fs: Some("fs_thickness"),
                 buffers: &particle_buffers,
                 targets: &[target(THICKNESS_FORMAT, Some(additive))],
-                depth: Some(depth_state(false, wgpu::CompareFunction::Less, false)),
+                depth: None,
                 cull: None,
             })
         });
-        let fluid_depth = b.build(Spec {
-            label: "fluid depth",
-            layout: &only_globals,
-            module: &particle_module,
-            vs: "vs_camera",
-            fs: Some("fs_depth"),
-            buffers: &particle_buffers,
-            targets: &linear_depth,
-            depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
-            cull: None,
-        });
+        let fluid_depth = if enabled.fused_water {
+            let with_thickness = [
+                target(LINEAR_DEPTH_FORMAT, Some(nearest)),
+                target(THICKNESS_FORMAT, Some(additive)),
+            ];
+            b.build(Spec {
+                label: "water depth and thickness",
+                layout: &only_globals,
+                module: &particle_module,
+                vs: "vs_camera",
+                fs: Some(if enabled.thickness {
+                    "fs_water"
+                } else {
+                    "fs_water_depth"
+                }),
+                buffers: &particle_buffers,
+                targets: if enabled.thickness {
+                    &with_thickness
+                } else {
+                    &with_thickness[..1]
+                },
+                depth: None,
+                cull: None,
+            })
+        } else {
+            b.build(Spec {
+                label: "water depth",
+                layout: &only_globals,
+                module: &particle_module,
+                vs: "vs_camera",
+                fs: Some("fs_depth"),
+                buffers: &particle_buffers,
+                targets: &linear_depth,
+                depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
+                cull: None,
+            })
+        };
         let (smooth_horizontal, smooth_vertical) = if enabled.smoothing {
             let module = b.module("smooth", &[GLOBALS, SMOOTH]);
             let layout = b.layout(&[&layouts.globals, &layouts.smooth_input]);
@@ -339,6 +385,35 @@ impl Pipelines {
         } else {
             (None, None)
         };
+        let surface = {
+            let module = b.module("surface", &[GLOBALS, SURFACE]);
+            let layout = b.layout(&[&layouts.globals, &layouts.smooth_input]);
+            b.build(Spec {
+                label: "water surface",
+                layout: &layout,
+                module: &module,
+                vs: "vs_fullscreen",
+                fs: Some("fs_surface"),
+                buffers: &[],
+                targets: &[target(SURFACE_FORMAT, None)],
+                depth: None,
+                cull: None,
+            })
+        };
+        let diffuse = b.build(Spec {
+            label: "spray and foam",
+            layout: &b.layout(&[&layouts.globals, &layouts.smooth_input]),
+            module: &particle_module,
+            vs: "vs_diffuse",
+            fs: Some("fs_diffuse"),
+            buffers: &particle_buffers,
+            targets: &[target(
+                output_format,
+                Some(wgpu::BlendState::ALPHA_BLENDING),
+            )],
+            depth: Some(depth_state(false, wgpu::CompareFunction::Less, false)),
+            cull: None,
+        });
         let output = [target(output_format, None)];
         let composite = b.build(Spec {
             label: "composite",
@@ -371,7 +446,9 @@ impl Pipelines {
             fluid_depth,
             smooth_horizontal,
             smooth_vertical,
+            surface,
             composite,
+            diffuse,
             shadow_map_view,
         }
     }

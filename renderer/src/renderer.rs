@@ -1,7 +1,13 @@
 //! The renderer: the passes of a frame, read top to bottom as the thesis's
 //! Algorithm 3.2 reads. Shadow map, opaque scene, thickness, water depth,
-//! depth smoothing, composite; a pass the scene does not ask for is not built
-//! and not run.
+//! depth smoothing, water surface, composite, then spray and foam; a pass the
+//! scene does not ask for is not built and not run.
+//!
+//! The water's buffers (depth, thickness, smoothing, surface) have half the
+//! viewport's resolution ([`WATER_DOWNSAMPLE`]): the water is smooth over many
+//! pixels, and on a CPU rasteriser these passes cost in proportion to their
+//! pixels. The composite interpolates them back, depth-aware, and tests the
+//! water against the opaque scene's depth at the full resolution.
 
 use std::time::{Duration, Instant};
 
@@ -15,11 +21,21 @@ use crate::geometry::Solids;
 use crate::globals::{DebugView, Globals, PassSwitches};
 use crate::gpu::Gpu;
 use crate::pipelines::{
-    COLOUR_FORMAT, DEPTH_FORMAT, Enabled, LINEAR_DEPTH_FORMAT, Layouts, Pipelines, THICKNESS_FORMAT,
+    COLOUR_FORMAT, DEPTH_FORMAT, Enabled, LINEAR_DEPTH_FORMAT, Layouts, Pipelines, SURFACE_FORMAT,
+    THICKNESS_FORMAT,
 };
 
 /// Texels along a side of the shadow map.
-pub const SHADOW_MAP_SIZE: u32 = 2048;
+pub const SHADOW_MAP_SIZE: u32 = 1024;
+
+/// The viewport's resolution over the water buffers', along each side.
+pub const WATER_DOWNSAMPLE: u32 = 2;
+
+/// Density below which a particle is drawn as spray or foam, over the rest
+/// density: fewer than about half the neighbours of a particle inside the water
+/// (a particle on a flat free surface reads 0.7-0.8, a lone one its own
+/// kernel's share only). See shaders/particles.wgsl.
+pub const DIFFUSE_DENSITY: f32 = 0.5;
 
 /// A pass of the frame, in the order they run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,8 +44,12 @@ pub enum Pass {
     Opaque,
     Thickness,
     FluidDepth,
+    /// Depth and thickness in one pass over the particles.
+    Water,
     SmoothDepth,
+    Surface,
     Composite,
+    Diffuse,
 }
 
 impl Pass {
@@ -39,8 +59,11 @@ impl Pass {
             Pass::Opaque => "opaque scene",
             Pass::Thickness => "thickness",
             Pass::FluidDepth => "water depth",
+            Pass::Water => "water depth+thickness",
             Pass::SmoothDepth => "depth smoothing",
+            Pass::Surface => "water surface",
             Pass::Composite => "composite",
+            Pass::Diffuse => "spray and foam",
         }
     }
 }
@@ -84,9 +107,17 @@ const ATTACH_AND_READ: wgpu::TextureUsages =
 /// The screen-sized buffers between passes.
 struct Targets {
     size: (u32, u32),
+    /// The water buffers' size.
+    water_size: (u32, u32),
     scene_colour: wgpu::TextureView,
     scene_depth: wgpu::TextureView,
     raw_depth: wgpu::TextureView,
+    /// The water depth pass's depth buffer (nearest sphere wins).
+    water_depth_buffer: wgpu::TextureView,
+    surface: wgpu::TextureView,
+    surface_group: wgpu::BindGroup,
+    /// The water depth the spray and foam pass compares with.
+    diffuse_group: wgpu::BindGroup,
     /// Between the two smoothing directions, and the result (with smoothing on).
     smooth_tmp: Option<(wgpu::TextureView, wgpu::TextureView)>,
     thickness: Option<wgpu::TextureView>,
@@ -111,8 +142,12 @@ pub struct Renderer {
     vertex_buffer: wgpu::Buffer,
     index_buffer: wgpu::Buffer,
     static_indices: u32,
+    /// Particle centres: the water's first, then the spray and foam.
     particles: wgpu::Buffer,
-    particle_count: u32,
+    /// The centres as uploaded (scratch, kept for its capacity).
+    centres: Vec<[f32; 3]>,
+    water_count: u32,
+    diffuse_count: u32,
     targets: Targets,
     light: LightFrame,
     pub camera: CameraState,
@@ -132,6 +167,9 @@ impl Renderer {
             shadows: desc.shadows,
             thickness: desc.water.thickness,
             smoothing: desc.water.smoothing > 0.0,
+            fused_water: device
+                .features()
+                .contains(wgpu::Features::FLOAT32_BLENDABLE),
         };
         let layouts = Layouts::new(device);
         let pipelines = Pipelines::new(device, &layouts, output_format, enabled);
@@ -225,7 +263,9 @@ impl Renderer {
             index_buffer,
             static_indices,
             particles,
-            particle_count: 0,
+            centres: Vec::new(),
+            water_count: 0,
+            diffuse_count: 0,
             targets,
             light,
             camera,
@@ -262,28 +302,56 @@ impl Renderer {
             passes.push(Pass::Shadow);
         }
         passes.push(Pass::Opaque);
-        if self.enabled.thickness {
-            passes.push(Pass::Thickness);
+        if self.enabled.fused_water {
+            passes.push(Pass::Water);
+        } else {
+            if self.enabled.thickness {
+                passes.push(Pass::Thickness);
+            }
+            passes.push(Pass::FluidDepth);
         }
-        passes.push(Pass::FluidDepth);
         if self.enabled.smoothing {
             passes.push(Pass::SmoothDepth);
         }
+        passes.push(Pass::Surface);
         passes.push(Pass::Composite);
+        if self.debug == DebugView::Final {
+            passes.push(Pass::Diffuse);
+        }
         passes
     }
 
     /// Uploads the frame's particles and body poses.
     pub fn update(&mut self, gpu: &Gpu, frame: &FrameInput<'_>) {
-        let bytes = particle_bytes(frame.particles);
+        // Spray and foam (shaders/particles.wgsl) are told from the water here,
+        // once per frame: the water's passes then draw only the water.
+        let diffuse_below = DIFFUSE_DENSITY * self.desc.rest_density;
+        self.centres.clear();
+        self.centres.extend(
+            frame
+                .particles
+                .iter()
+                .filter(|p| p.rho >= diffuse_below)
+                .map(|p| p.x),
+        );
+        let water = self.centres.len();
+        self.centres.extend(
+            frame
+                .particles
+                .iter()
+                .filter(|p| p.rho < diffuse_below)
+                .map(|p| p.x),
+        );
+        let bytes: &[u8] = bytemuck::cast_slice(&self.centres);
         if bytes.len() as u64 > self.particles.size() {
-            let capacity = frame.particles.len().next_power_of_two();
+            let capacity = self.centres.len().next_power_of_two();
             self.particles = particle_buffer(&gpu.device, capacity);
         }
         if !bytes.is_empty() {
             gpu.queue.write_buffer(&self.particles, 0, bytes);
         }
-        self.particle_count = frame.particles.len() as u32;
+        self.water_count = water as u32;
+        self.diffuse_count = (self.centres.len() - water) as u32;
         if self.solids.has_moving() {
             let (offset, vertices) = self.solids.place_moving(frame.t, frame.bodies);
             gpu.queue
@@ -301,6 +369,7 @@ impl Renderer {
                 shadows: self.enabled.shadows,
                 thickness: self.enabled.thickness,
                 shadow_map_size: SHADOW_MAP_SIZE,
+                water_size: self.targets.water_size,
             },
             self.debug,
         );
@@ -346,10 +415,19 @@ impl Renderer {
         rp.draw_indexed(0..count, 0, 0..1);
     }
 
+    /// The water's particles, one triangle each (shaders/particles.wgsl).
     fn draw_particles(&self, rp: &mut wgpu::RenderPass<'_>) {
-        if self.particle_count > 0 {
+        if self.water_count > 0 {
             rp.set_vertex_buffer(0, self.particles.slice(..));
-            rp.draw(0..6, 0..self.particle_count);
+            rp.draw(0..3, 0..self.water_count);
+        }
+    }
+
+    fn draw_diffuse(&self, rp: &mut wgpu::RenderPass<'_>) {
+        if self.diffuse_count > 0 {
+            rp.set_vertex_buffer(0, self.particles.slice(..));
+            let first = self.water_count;
+            rp.draw(0..3, first..first + self.diffuse_count);
         }
     }
 
@@ -383,10 +461,10 @@ impl Renderer {
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
                 rp.set_bind_group(1, &self.shadow_read_group, &[]);
-                rp.set_pipeline(&p.sky);
-                rp.draw(0..3, 0..1);
                 rp.set_pipeline(&p.mesh);
                 self.draw_solids(&mut rp);
+                rp.set_pipeline(&p.sky);
+                rp.draw(0..3, 0..1);
             }
             Pass::Thickness => {
                 let (Some(pl), Some(view)) = (&p.thickness, &t.thickness) else {
@@ -395,18 +473,31 @@ impl Renderer {
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some(pass.name()),
                     color_attachments: &[colour_attachment(view)],
-                    depth_stencil_attachment: Some(depth_attachment(&t.scene_depth, false)),
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
                 rp.set_pipeline(pl);
                 self.draw_particles(&mut rp);
             }
+            Pass::Water => {
+                let mut targets = vec![colour_attachment(&t.raw_depth)];
+                if let Some(view) = &t.thickness {
+                    targets.push(colour_attachment(view));
+                }
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &targets,
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_pipeline(&p.fluid_depth);
+                self.draw_particles(&mut rp);
+            }
             Pass::FluidDepth => {
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some(pass.name()),
                     color_attachments: &[colour_attachment(&t.raw_depth)],
-                    depth_stencil_attachment: Some(depth_attachment(&t.scene_depth, false)),
+                    depth_stencil_attachment: Some(depth_attachment(&t.water_depth_buffer, true)),
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
@@ -439,6 +530,37 @@ impl Renderer {
                     rp.set_pipeline(pipeline);
                     rp.draw(0..3, 0..1);
                 }
+            }
+            Pass::Surface => {
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[colour_attachment(&t.surface)],
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_bind_group(1, &t.surface_group, &[]);
+                rp.set_pipeline(&p.surface);
+                rp.draw(0..3, 0..1);
+            }
+            Pass::Diffuse => {
+                let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some(pass.name()),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: output,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Load,
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: Some(depth_attachment(&t.scene_depth, false)),
+                    ..Default::default()
+                });
+                rp.set_bind_group(0, &self.globals_group, &[]);
+                rp.set_bind_group(1, &t.diffuse_group, &[]);
+                rp.set_pipeline(&p.diffuse);
+                self.draw_diffuse(&mut rp);
             }
             Pass::Composite => {
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -494,22 +616,10 @@ fn depth_attachment(
 fn particle_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("particles"),
-        size: (capacity.max(1) * std::mem::size_of::<FluidParticle>()) as u64,
+        size: (capacity.max(1) * std::mem::size_of::<[f32; 3]>()) as u64,
         usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
-}
-
-/// The particles' bytes as published (their layout is the instance layout).
-fn particle_bytes(particles: &[FluidParticle]) -> &[u8] {
-    // SAFETY: FluidParticle is #[repr(C)] with eight f32 fields and no padding
-    // (asserted in common's layout tests), so every byte is initialised.
-    unsafe {
-        std::slice::from_raw_parts(
-            particles.as_ptr().cast::<u8>(),
-            std::mem::size_of_val(particles),
-        )
-    }
 }
 
 impl Targets {
@@ -521,50 +631,44 @@ impl Targets {
         linear_sampler: &wgpu::Sampler,
         shadow_map: &wgpu::TextureView,
     ) -> Self {
+        let water_size = (
+            size.0.div_ceil(WATER_DOWNSAMPLE),
+            size.1.div_ceil(WATER_DOWNSAMPLE),
+        );
         let scene_colour = texture(device, "scene colour", size, COLOUR_FORMAT, ATTACH_AND_READ);
-        let scene_depth = texture(
+        let scene_depth = texture(device, "scene depth", size, DEPTH_FORMAT, ATTACH_AND_READ);
+        let water_texture =
+            |label, format| texture(device, label, water_size, format, ATTACH_AND_READ);
+        let raw_depth = water_texture("water depth", LINEAR_DEPTH_FORMAT);
+        let water_depth_buffer = texture(
             device,
-            "scene depth",
-            size,
+            "water depth: depth buffer",
+            water_size,
             DEPTH_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
-        let raw_depth = texture(
-            device,
-            "water depth",
-            size,
-            LINEAR_DEPTH_FORMAT,
-            ATTACH_AND_READ,
-        );
         let smooth_tmp = enabled.smoothing.then(|| {
             (
-                texture(
-                    device,
-                    "smoothing: half way",
-                    size,
-                    LINEAR_DEPTH_FORMAT,
-                    ATTACH_AND_READ,
-                ),
-                texture(
-                    device,
-                    "smoothed depth",
-                    size,
-                    LINEAR_DEPTH_FORMAT,
-                    ATTACH_AND_READ,
-                ),
+                water_texture("smoothing: half way", LINEAR_DEPTH_FORMAT),
+                water_texture("smoothed depth", LINEAR_DEPTH_FORMAT),
             )
         });
+        let surface = water_texture("water surface", SURFACE_FORMAT);
         // Without the thickness pass the composite reads a 1x1 stand-in.
         let thickness_view = texture(
             device,
             "thickness",
-            if enabled.thickness { size } else { (1, 1) },
+            if enabled.thickness {
+                water_size
+            } else {
+                (1, 1)
+            },
             THICKNESS_FORMAT,
             ATTACH_AND_READ,
         );
         let input = |view: &wgpu::TextureView| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("smooth input"),
+                label: Some("depth input"),
                 layout: &layouts.smooth_input,
                 entries: &[wgpu::BindGroupEntry {
                     binding: 0,
@@ -579,6 +683,8 @@ impl Targets {
             .as_ref()
             .map(|(_, out)| out)
             .unwrap_or(&raw_depth);
+        let surface_group = input(smoothed);
+        let diffuse_group = input(smoothed);
         fn view(binding: u32, v: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
             wgpu::BindGroupEntry {
                 binding,
@@ -591,20 +697,26 @@ impl Targets {
             entries: &[
                 view(0, &scene_colour),
                 view(1, &raw_depth),
-                view(2, smoothed),
+                view(2, &surface),
                 view(3, &thickness_view),
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: wgpu::BindingResource::Sampler(linear_sampler),
                 },
                 view(5, shadow_map),
+                view(6, &scene_depth),
             ],
         });
         Self {
             size,
+            water_size,
             scene_colour,
             scene_depth,
             raw_depth,
+            water_depth_buffer,
+            surface,
+            surface_group,
+            diffuse_group,
             smooth_tmp,
             thickness: enabled.thickness.then_some(thickness_view),
             smooth_h_group,

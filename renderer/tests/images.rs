@@ -44,6 +44,7 @@ fn description(eye: [f32; 3], target: [f32; 3], w: f32) -> SceneDescription {
         duration: 1.0,
         frames: 31,
         particle_radius: DRAW_RADIUS * SPACING,
+        rest_density: 1000.0,
         camera: Camera {
             eye,
             target,
@@ -84,6 +85,7 @@ fn block(lo: [f32; 3], hi: [f32; 3]) -> Vec<FluidParticle> {
                 let at = |a: usize, c: usize| lo[a] + (c as f32 + 0.5) * SPACING;
                 out.push(FluidParticle {
                     x: [at(0, i), at(1, j), at(2, k)],
+                    rho: 1000.0,
                     ..Default::default()
                 });
             }
@@ -172,15 +174,21 @@ fn water_covers_the_pixels_particles_project_to_and_nothing_else() {
     let mut shot = Shot::new(gpu, desc, (320, 180));
     let empty = shot.render(&[]);
     let particles = block([-0.1, 0.1, -0.1], [0.1, 0.2, 0.1]);
-    let water = shot.render(&particles);
-    // Every particle's centre pixel shows water.
+    // Every particle's centre pixel shows water: in the normals view, which
+    // is black where none is drawn (in the final image a mirror-flat top can
+    // reflect a sky as bright as the ground behind it).
+    shot.renderer.debug = wcsph_renderer::DebugView::Normals;
+    let normals = shot.render(&particles);
+    shot.renderer.debug = wcsph_renderer::DebugView::Final;
     for p in &particles {
         let (x, y) = shot.project(Vec3::from(p.x)).expect("on screen");
+        let n = normals.pixel(x, y);
         assert!(
-            diff(&water, &empty, x, y) > 15,
+            n[0] > 0 || n[1] > 0 || n[2] > 0,
             "no water drawn at pixel ({x}, {y})"
         );
     }
+    let water = shot.render(&particles);
     // Beyond the block's projected bounds (grown by the drawn radius, and two
     // pixels for rounding), the image is the background (shadows are off).
     let mut lo = (u32::MAX, u32::MAX);
@@ -349,24 +357,42 @@ fn passes_a_scene_switches_off_are_not_run() {
     let mut desc = description([0.0, 0.5, 1.0], [0.0, 0.0, 0.0], 0.4);
     desc.shadows = true;
     let all = Renderer::new(&gpu, desc.clone(), Offscreen::FORMAT, (64, 64)).passes();
-    assert_eq!(
-        all,
-        [
-            Pass::Shadow,
-            Pass::Opaque,
-            Pass::Thickness,
-            Pass::FluidDepth,
+    // Where the device blends 32-bit float targets, one pass over the particles
+    // writes the water's depth and thickness.
+    let fused = gpu
+        .device
+        .features()
+        .contains(wgpu::Features::FLOAT32_BLENDABLE);
+    let water: &[Pass] = if fused {
+        &[Pass::Water]
+    } else {
+        &[Pass::Thickness, Pass::FluidDepth]
+    };
+    let expected: Vec<Pass> = [&[Pass::Shadow, Pass::Opaque][..], water]
+        .concat()
+        .into_iter()
+        .chain([
             Pass::SmoothDepth,
-            Pass::Composite
-        ]
-    );
+            Pass::Surface,
+            Pass::Composite,
+            Pass::Diffuse,
+        ])
+        .collect();
+    assert_eq!(all, expected);
     desc.shadows = false;
     desc.water.thickness = false;
     desc.water.smoothing = 0.0;
     let mut shot = Shot::new(gpu, desc, (64, 64));
+    let depth_only = if fused { Pass::Water } else { Pass::FluidDepth };
     assert_eq!(
         shot.renderer.passes(),
-        [Pass::Opaque, Pass::FluidDepth, Pass::Composite]
+        [
+            Pass::Opaque,
+            depth_only,
+            Pass::Surface,
+            Pass::Composite,
+            Pass::Diffuse
+        ]
     );
     // The reduced frame still draws the water.
     let empty = shot.render(&[]);

@@ -19,7 +19,7 @@ pub struct RenderSettings {
     pub light_direction: [f64; 3],
     /// Shadow map pass with percentage-closer filtering; `false` skips the pass.
     pub shadows: bool,
-    /// Radius of the shadow filter in shadow-map texels (softness).
+    /// Radius of the shadow filter (softness), in texels of a 2048-texel shadow map.
     pub shadow_softness: f64,
     /// Thickness pass (additive blending) for Beer-Lambert attenuation; `false`
     /// skips it and uses a constant thickness of two particle diameters.

@@ -96,6 +96,7 @@ pub fn describe(scene: &Scene) -> Result<SceneDescription, String> {
         duration: scene.output.duration,
         frames: scene.output.frame_count(),
         particle_radius: super::DRAW_RADIUS * scene.spacing as f32,
+        rest_density: scene.physics.rest_density as f32,
         camera: Camera {
             eye: eye.to_array(),
             target: target.to_array(),

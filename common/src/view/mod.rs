@@ -16,7 +16,11 @@ pub use meshes::{box_mesh, capsule_mesh, cylinder_mesh, sphere_mesh};
 use serde::{Deserialize, Serialize};
 
 /// Version of the description's fields; bumped on any change.
-pub const DESCRIPTION_VERSION: u32 = 3;
+pub const DESCRIPTION_VERSION: u32 = 4;
+
+/// The oldest description version renderers still read (exports written by
+/// earlier builds): fields added since take their defaults.
+pub const OLDEST_DESCRIPTION_VERSION: u32 = 3;
 
 /// Drawn particle radius over the particle spacing: just over half the face
 /// diagonal of a lattice cell, so that a lattice of spheres is closed.
@@ -43,11 +47,17 @@ pub struct SceneDescription {
     /// Radius a fluid particle is drawn with, m ([`DRAW_RADIUS`] spacings: spheres
     /// on the spacing's lattice then leave no holes in the surface).
     pub particle_radius: f32,
+    /// Rest density of the fluid, kg/m^3 (version 4; 1000 when absent): with the
+    /// particles' densities it tells a renderer which particles have few
+    /// neighbours (spray and foam, docs/protocol.md).
+    #[serde(default = "water_rest_density")]
+    pub rest_density: f32,
     pub camera: Camera,
     pub light: Light,
     pub water: Water,
     pub sky: Sky,
-    /// Whether renderers run a shadow pass, and its filter radius in texels.
+    /// Whether renderers run a shadow pass, and its filter radius in texels of a
+    /// 2048-texel shadow map.
     pub shadows: bool,
     pub shadow_softness: f32,
     /// Static solids (tank, floor, obstacles, terrain) in world coordinates.
@@ -58,6 +68,10 @@ pub struct SceneDescription {
     pub moving: Vec<MovingMesh>,
     /// Dynamic bodies in their own frame, in the order of the pose messages.
     pub bodies: Vec<Mesh>,
+}
+
+fn water_rest_density() -> f32 {
+    1000.0
 }
 
 /// A perspective camera.
@@ -229,9 +243,10 @@ impl SceneDescription {
     pub fn from_toml(text: &str) -> Result<Self, String> {
         let d: Self =
             toml::from_str(text).map_err(|e| format!("malformed scene description: {e}"))?;
-        if d.version != DESCRIPTION_VERSION {
+        if !(OLDEST_DESCRIPTION_VERSION..=DESCRIPTION_VERSION).contains(&d.version) {
             return Err(format!(
-                "scene description version {} (this renderer reads version {DESCRIPTION_VERSION}): \
+                "scene description version {} (this renderer reads versions \
+                 {OLDEST_DESCRIPTION_VERSION} to {DESCRIPTION_VERSION}): \
                  run a renderer built from the same wcsph version",
                 d.version
             ));

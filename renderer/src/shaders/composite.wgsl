@@ -6,9 +6,10 @@
 
 @group(2) @binding(0) var scene_colour: texture_2d<f32>;
 @group(2) @binding(1) var raw_depth: texture_2d<f32>;
-@group(2) @binding(2) var smooth_depth: texture_2d<f32>;
+@group(2) @binding(2) var surface_map: texture_2d<f32>;
 @group(2) @binding(3) var thickness_map: texture_2d<f32>;
 @group(2) @binding(4) var linear_sampler: sampler;
+@group(2) @binding(6) var scene_depth: texture_depth_2d;
 
 struct FullscreenOut {
     @builtin(position) clip: vec4<f32>,
@@ -23,37 +24,71 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> FullscreenOut {
 
 // Eye-space position of pixel `q` at linear depth `d`.
 fn eye_position(q: vec2<f32>, d: f32) -> vec3<f32> {
-    let ndc = vec2<f32>(q.x * g.viewport.z * 2.0 - 1.0, 1.0 - q.y * g.viewport.w * 2.0);
-    return vec3<f32>(ndc.x / g.proj[0][0] * d, ndc.y / g.proj[1][1] * d, -d);
+    return eye_position_in(q, d, g.viewport);
 }
 
-fn depth_at(q: vec2<i32>) -> f32 {
-    let size = vec2<i32>(g.viewport.xy);
-    return textureLoad(smooth_depth, clamp(q, vec2<i32>(0), size - 1), 0).r;
+// The water's surface seen through a pixel of the viewport.
+struct Surface {
+    // Unit eye-space normal.
+    n: vec3<f32>,
+    // Linear depth.
+    d: f32,
+    // Share of the interpolation's weight on water texels: water where >= 1/2.
+    cover: f32,
+};
+
+fn surface_texel(q: vec2<i32>) -> vec4<f32> {
+    let size = vec2<i32>(g.water_viewport.xy);
+    return textureLoad(surface_map, clamp(q, vec2<i32>(0), size - 1), 0);
 }
 
-// Normal from the smoothed depth: on each axis the one-sided difference with the
-// smaller depth step, so that silhouettes do not bend the normal.
-fn eye_normal(pixel: vec2<i32>, p: vec3<f32>) -> vec3<f32> {
-    let c = vec2<f32>(pixel) + 0.5;
-    var dx = vec3<f32>(0.0);
-    var dy = vec3<f32>(0.0);
-    let xr = depth_at(pixel + vec2<i32>(1, 0));
-    let xl = depth_at(pixel - vec2<i32>(1, 0));
-    let yd = depth_at(pixel + vec2<i32>(0, 1));
-    let yu = depth_at(pixel - vec2<i32>(0, 1));
-    let pr = eye_position(c + vec2<f32>(1.0, 0.0), xr) - p;
-    let pl = p - eye_position(c - vec2<f32>(1.0, 0.0), xl);
-    let pd = eye_position(c + vec2<f32>(0.0, 1.0), yd) - p;
-    let pu = p - eye_position(c - vec2<f32>(0.0, 1.0), yu);
-    dx = select(pl, pr, xl <= 0.0 || (xr > 0.0 && abs(pr.z) < abs(pl.z)));
-    dy = select(pu, pd, yu <= 0.0 || (yd > 0.0 && abs(pd.z) < abs(pu.z)));
-    // Screen y grows downwards, so dx x dy points away from the camera.
-    var n = normalize(cross(dy, dx));
-    if n.z < 0.0 {
-        n = -n;
+// Depth-aware upsampling of the water buffers: the bilinear interpolation of the
+// four nearest surface texels, over those that are water and lie within a few
+// particle radii of the nearest (a texel of a surface behind, across a
+// silhouette, is not mixed in).
+fn surface_at(frag: vec2<f32>) -> Surface {
+    let s = frag * g.water_viewport.xy * g.viewport.zw - 0.5;
+    let base = vec2<i32>(floor(s));
+    let f = s - floor(s);
+    let t = array<vec4<f32>, 4>(
+        surface_texel(base),
+        surface_texel(base + vec2<i32>(1, 0)),
+        surface_texel(base + vec2<i32>(0, 1)),
+        surface_texel(base + vec2<i32>(1, 1)),
+    );
+    let bilinear = array<f32, 4>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    var nearest = 1e30;
+    for (var k = 0; k < 4; k++) {
+        if t[k].w > 0.0 {
+            nearest = min(nearest, t[k].w);
+        }
     }
-    return n;
+    var out: Surface;
+    out.n = vec3<f32>(0.0);
+    out.d = 0.0;
+    out.cover = 0.0;
+    // Three particle radii, plus the depth two texels span on a surface seen
+    // 10 degrees above grazing (5.7 texel widths per texel, as the smoothing allows).
+    let texel = nearest / (g.proj[1][1] * 0.5 * g.water_viewport.y);
+    let range = 3.0 * g.params.x + 2.0 * 5.7 * texel;
+    for (var k = 0; k < 4; k++) {
+        if t[k].w > 0.0 && t[k].w < nearest + range {
+            out.n += bilinear[k] * t[k].xyz;
+            out.d += bilinear[k] * t[k].w;
+            out.cover += bilinear[k];
+        }
+    }
+    if out.cover > 0.0 {
+        out.n = normalize(out.n);
+        out.d /= out.cover;
+    }
+    return out;
+}
+
+// Whether the opaque scene at `pixel` lies in front of eye-space point `p`.
+fn behind_scene(pixel: vec2<i32>, p: vec3<f32>) -> bool {
+    let clip = g.proj * vec4<f32>(p, 1.0);
+    return clip.z / clip.w > textureLoad(scene_depth, pixel, 0);
 }
 
 fn show_depth(d: f32) -> vec3<f32> {
@@ -68,31 +103,35 @@ fn show_depth(d: f32) -> vec3<f32> {
 fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let pixel = vec2<i32>(in.clip.xy);
     let uv = in.clip.xy * g.viewport.zw;
-    let d = textureLoad(smooth_depth, pixel, 0).r;
     let behind_here = textureLoad(scene_colour, pixel, 0).rgb;
-    var t = 4.0 * g.params.x;
-    if g.flags.y != 0u {
-        t = textureLoad(thickness_map, pixel, 0).r;
-    }
+    let surface = surface_at(in.clip.xy);
+    let water = surface.cover >= 0.5 && !behind_scene(pixel, eye_position(in.clip.xy, surface.d));
     let debug = g.flags.z;
     if debug == 1u {
-        return vec4<f32>(show_depth(textureLoad(raw_depth, pixel, 0).r), 1.0);
+        let size = vec2<i32>(g.water_viewport.xy);
+        let q = clamp(vec2<i32>(in.clip.xy * g.water_viewport.xy * g.viewport.zw), vec2<i32>(0), size - 1);
+        let z = textureLoad(raw_depth, q, 0).r;
+        return vec4<f32>(show_depth(select(0.0, 1.0 / z, z > 0.0)), 1.0);
     }
     if debug == 2u {
-        return vec4<f32>(show_depth(d), 1.0);
+        return vec4<f32>(show_depth(select(0.0, surface.d, water)), 1.0);
     }
-    if debug == 4u {
-        // Thickness: 1 - exp(-t / (10 r)) maps a few particles to mid grey.
-        return vec4<f32>(vec3<f32>(1.0 - exp(-t / (10.0 * g.params.x))), 1.0);
-    }
-    if d <= 0.0 {
+    if !water && debug != 4u {
         if debug == 3u {
             return vec4<f32>(0.0, 0.0, 0.0, 1.0);
         }
         return vec4<f32>(behind_here, 1.0);
     }
-    let p = eye_position(in.clip.xy, d);
-    let n_eye = eye_normal(pixel, p);
+    var t = 4.0 * g.params.x;
+    if g.flags.y != 0u {
+        t = textureSampleLevel(thickness_map, linear_sampler, uv, 0.0).r;
+    }
+    if debug == 4u {
+        // Thickness: 1 - exp(-t / (10 r)) maps a few particles to mid grey.
+        return vec4<f32>(vec3<f32>(1.0 - exp(-t / (10.0 * g.params.x))), 1.0);
+    }
+    let p = eye_position(in.clip.xy, surface.d);
+    let n_eye = surface.n;
     if debug == 3u {
         return vec4<f32>(n_eye * 0.5 + 0.5, 1.0);
     }

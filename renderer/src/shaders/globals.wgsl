@@ -27,6 +27,9 @@ struct Globals {
     flags: vec4<u32>,
     // thickness scale (particle volume over drawn sphere volume), spacing (m), unused x2.
     fluid: vec4<f32>,
+    // Size of the water buffers (depth, thickness, smoothing, surface): width,
+    // height, 1/width, 1/height; half the viewport's by default.
+    water_viewport: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> g: Globals;
@@ -41,4 +44,11 @@ fn sky(dir: vec3<f32>) -> vec3<f32> {
 fn fullscreen_position(i: u32) -> vec4<f32> {
     let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+// Eye-space position of the point at linear depth `d` seen through pixel
+// position `q` (in pixels of a buffer with `viewport` = w, h, 1/w, 1/h).
+fn eye_position_in(q: vec2<f32>, d: f32, viewport: vec4<f32>) -> vec3<f32> {
+    let ndc = vec2<f32>(q.x * viewport.z * 2.0 - 1.0, 1.0 - q.y * viewport.w * 2.0);
+    return vec3<f32>(ndc.x / g.proj[0][0] * d, ndc.y / g.proj[1][1] * d, -d);
 }

@@ -65,7 +65,8 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(lit * g.light_colour.rgb, 1.0);
 }
 
-// The sky behind everything, drawn first.
+// The sky behind everything, drawn after the solids on the far plane: the depth
+// test leaves it only the pixels they do not cover.
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) ndc: vec2<f32>,
@@ -74,7 +75,7 @@ struct SkyOut {
 @vertex
 fn vs_sky(@builtin(vertex_index) i: u32) -> SkyOut {
     var out: SkyOut;
-    out.clip = fullscreen_position(i);
+    out.clip = vec4<f32>(fullscreen_position(i).xy, 1.0, 1.0);
     out.ndc = out.clip.xy;
     return out;
 }

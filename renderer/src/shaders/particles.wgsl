@@ -1,6 +1,17 @@
-// Fluid particles as sphere impostors: camera-facing quads whose fragments lie
-// on the sphere of the particle radius. Three uses: the water's depth (linear
-// view depth, nearest sphere), its thickness (additive), and the shadow map.
+// Fluid particles as sphere impostors: camera-facing triangles whose fragments
+// lie on the sphere of the particle radius (one triangle around the disk rather
+// than a quad of two: a CPU rasteriser's cost follows the triangles). Four uses: the water's depth (linear
+// view depth, nearest sphere), its thickness (additive), the shadow map, and
+// the spray and foam drawn as small bright points.
+//
+// Spray and foam (after Ihmsen et al. 2012, who classify particles by their
+// number of fluid neighbours): a particle whose density (the solver's kernel sum
+// over its neighbours, thesis eq. 5) is below half the rest density
+// (renderer.rs, DIFFUSE_DENSITY) has fewer than about half the neighbours of a
+// particle inside the water. It is not water surface: the renderer uploads it
+// after the water's particles, the depth, thickness and shadow passes leave it
+// out, and the diffuse pass draws it as a point: spray where it is in front of
+// the water or has none behind it, foam where it lies on the surface.
 
 struct ImpostorOut {
     @builtin(position) clip: vec4<f32>,
@@ -10,14 +21,16 @@ struct ImpostorOut {
     @location(1) centre: vec3<f32>,
 };
 
-const CORNERS: array<vec2<f32>, 6> = array<vec2<f32>, 6>(
-    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
-    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0)
+// The equilateral triangle around the unit disk.
+const CORNERS: array<vec2<f32>, 3> = array<vec2<f32>, 3>(
+    vec2<f32>(-1.7320508, -1.0), vec2<f32>(1.7320508, -1.0), vec2<f32>(0.0, 2.0)
 );
 
-fn impostor(position: vec3<f32>, corner: u32, view: mat4x4<f32>, proj: mat4x4<f32>) -> ImpostorOut {
+// Drawn radius of a spray or foam point, in particle radii.
+const DIFFUSE_RADIUS: f32 = 0.45;
+
+fn impostor(position: vec3<f32>, r: f32, corner: u32, view: mat4x4<f32>, proj: mat4x4<f32>) -> ImpostorOut {
     var out: ImpostorOut;
-    let r = g.params.x;
     let uv = CORNERS[corner];
     let centre = (view * vec4<f32>(position, 1.0)).xyz;
     // The quad sits at the sphere's front so that it is not clipped by what the
@@ -31,12 +44,17 @@ fn impostor(position: vec3<f32>, corner: u32, view: mat4x4<f32>, proj: mat4x4<f3
 
 @vertex
 fn vs_camera(@location(0) position: vec3<f32>, @builtin(vertex_index) i: u32) -> ImpostorOut {
-    return impostor(position, i, g.view, g.proj);
+    return impostor(position, g.params.x, i, g.view, g.proj);
 }
 
 @vertex
 fn vs_light(@location(0) position: vec3<f32>, @builtin(vertex_index) i: u32) -> ImpostorOut {
-    return impostor(position, i, g.light_view, g.light_proj);
+    return impostor(position, g.params.x, i, g.light_view, g.light_proj);
+}
+
+@vertex
+fn vs_diffuse(@location(0) position: vec3<f32>, @builtin(vertex_index) i: u32) -> ImpostorOut {
+    return impostor(position, DIFFUSE_RADIUS * g.params.x, i, g.view, g.proj);
 }
 
 // Point on the sphere seen through this fragment (eye space of the pass), or
@@ -50,29 +68,64 @@ fn sphere_point(in: ImpostorOut) -> vec3<f32> {
     return in.centre + vec3<f32>(in.uv, nz) * g.params.x;
 }
 
+// The water buffers hold inverse linear depth, 1/d (0: no water): the nearest
+// sphere is the largest, so a pass without a depth buffer finds it by blending
+// with `max`, and over a plane 1/d is affine in screen position, which the
+// smoothing's slope-following window relies on.
+
 struct DepthOut {
-    @location(0) linear_depth: f32,
+    @location(0) inverse_depth: f32,
     @builtin(frag_depth) depth: f32,
 };
 
+// The water's depth alone, with a depth buffer (where the adapter cannot blend
+// 32-bit float targets; the thickness then has a pass of its own).
 @fragment
 fn fs_depth(in: ImpostorOut) -> DepthOut {
     let p = sphere_point(in);
     let clip = g.proj * vec4<f32>(p, 1.0);
     var out: DepthOut;
-    out.linear_depth = -p.z;
+    out.inverse_depth = -1.0 / p.z;
     out.depth = clip.z / clip.w;
     return out;
 }
 
+// Chord of the view ray through the sphere at disk offset `uv`, scaled to the
+// fluid's depth (one spacing^3 per particle).
+fn chord(uv: vec2<f32>) -> f32 {
+    return 2.0 * g.params.x * sqrt(max(1.0 - dot(uv, uv), 0.0)) * g.fluid.x;
+}
+
 @fragment
 fn fs_thickness(in: ImpostorOut) -> @location(0) vec4<f32> {
-    let r2 = dot(in.uv, in.uv);
-    if r2 > 1.0 {
+    if dot(in.uv, in.uv) > 1.0 {
         discard;
     }
-    // Length of the view ray's chord through the sphere.
-    return vec4<f32>(2.0 * g.params.x * sqrt(1.0 - r2) * g.fluid.x, 0.0, 0.0, 0.0);
+    return vec4<f32>(chord(in.uv), 0.0, 0.0, 0.0);
+}
+
+struct WaterOut {
+    // Blended with max: the nearest sphere.
+    @location(0) inverse_depth: f32,
+    // Blended additively: the summed chords.
+    @location(1) thickness: vec4<f32>,
+};
+
+// Depth and thickness in one pass over the particles (the vertex work, which
+// a CPU rasteriser does on one thread, is done once).
+@fragment
+fn fs_water(in: ImpostorOut) -> WaterOut {
+    let p = sphere_point(in);
+    var out: WaterOut;
+    out.inverse_depth = -1.0 / p.z;
+    out.thickness = vec4<f32>(chord(in.uv), 0.0, 0.0, 0.0);
+    return out;
+}
+
+// The depth alone, blended with max (a scene without the thickness pass).
+@fragment
+fn fs_water_depth(in: ImpostorOut) -> @location(0) f32 {
+    return -1.0 / sphere_point(in).z;
 }
 
 // Into the shadow map each particle is a disk at its sphere's front: the
@@ -83,4 +136,32 @@ fn fs_shadow(in: ImpostorOut) {
     if dot(in.uv, in.uv) > 1.0 {
         discard;
     }
+}
+
+// The water's smoothed inverse depth (water resolution), to tell foam from spray.
+@group(1) @binding(0) var water_depth: texture_2d<f32>;
+
+@fragment
+fn fs_diffuse(in: ImpostorOut) -> @location(0) vec4<f32> {
+    let r2 = dot(in.uv, in.uv);
+    if r2 > 1.0 {
+        discard;
+    }
+    let r = g.params.x;
+    let d = -in.centre.z;
+    let size = vec2<i32>(g.water_viewport.xy);
+    let q = clamp(vec2<i32>(in.clip.xy * g.water_viewport.xy * g.viewport.zw), vec2<i32>(0), size - 1);
+    let z = textureLoad(water_depth, q, 0).r;
+    let surface = select(0.0, 1.0 / z, z > 0.0);
+    // Under the surface by more than two radii: hidden by the water.
+    if surface > 0.0 && d > surface + 2.0 * r {
+        discard;
+    }
+    let ambient = g.light_dir.w;
+    let on_surface = surface > 0.0 && d > surface - 2.0 * r;
+    // Foam: a dense white on the surface; spray: a lighter, softer white.
+    let opacity = select(0.75, 0.9, on_surface) * (1.0 - r2 * r2);
+    let white = select(vec3<f32>(0.92, 0.95, 1.0), vec3<f32>(1.0), on_surface);
+    let lit = white * g.light_colour.rgb * (ambient + (1.0 - ambient) * 0.85);
+    return vec4<f32>(lit, opacity);
 }

@@ -1,10 +1,17 @@
 // Depth smoothing that keeps silhouettes: a separable bilateral filter whose
 // radius is the smoothing radius (in particle radii) projected at each pixel's
-// depth. Its range kernel is a window, in the spirit of Truong and Yuksel's
+// depth, run on the water buffers (half the viewport's resolution by default)
+// in inverse depth z = 1/d, which is affine in screen position over a plane.
+// Its range kernel is a window, in the spirit of Truong and Yuksel's
 // narrow-range filter (2018): samples within a few particle radii of the
-// centre's depth (the bumps of the spheres of one surface) count fully, samples
-// beyond it (another surface: a silhouette) not at all. Background (depth 0) is
-// never mixed in. The renderer runs the pair of directions twice.
+// surface through the centre (the bumps of the spheres of one surface) count
+// fully, samples beyond it (another surface: a silhouette) not at all. The
+// window follows the surface's slope along the filter's direction: seen at a
+// grazing angle a flat surface changes depth by more than the window across the
+// filter, and a window around the centre's depth alone would keep only its
+// nearest samples and leave the rows of particles standing as ridges.
+// Background (z = 0) is never mixed in. The renderer runs the pair of
+// directions twice.
 
 @group(1) @binding(0) var depth_in: texture_2d<f32>;
 
@@ -19,35 +26,63 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> FullscreenOut {
     return out;
 }
 
-const MAX_TAPS: i32 = 12;
+const MAX_TAPS: i32 = 16;
+
+fn z_at(q: vec2<i32>) -> f32 {
+    let size = vec2<i32>(g.water_viewport.xy);
+    return textureLoad(depth_in, clamp(q, vec2<i32>(0), size - 1), 0).r;
+}
+
+// Change of z per pixel of the surface through `pixel` along `dir`: from z `m`
+// pixels either side, the side with the smaller change where they disagree (the
+// other crosses a silhouette), and at most `max_slope`.
+fn slope(pixel: vec2<i32>, dir: vec2<i32>, m: i32, z0: f32, range: f32, max_slope: f32) -> f32 {
+    let za = z_at(pixel + dir * m);
+    let zb = z_at(pixel - dir * m);
+    let sa = (za - z0) / f32(m);
+    let sb = (z0 - zb) / f32(m);
+    var s = 0.0;
+    if za > 0.0 && zb > 0.0 {
+        if abs(sa - sb) * f32(m) < range {
+            s = 0.5 * (sa + sb);
+        } else {
+            s = select(sb, sa, abs(sa) < abs(sb));
+        }
+    } else if za > 0.0 {
+        s = sa;
+    } else if zb > 0.0 {
+        s = sb;
+    }
+    return clamp(s, -max_slope, max_slope);
+}
 
 fn blur(pixel: vec2<i32>, dir: vec2<i32>) -> f32 {
-    let d0 = textureLoad(depth_in, pixel, 0).r;
-    if d0 <= 0.0 {
+    let z0 = z_at(pixel);
+    if z0 <= 0.0 {
         return 0.0;
     }
-    let size = vec2<i32>(g.viewport.xy);
     let r = g.params.x;
-    // Pixels per metre at depth d0: proj[1][1] * height / 2 / d0.
-    let radius_px = clamp(g.params.y * r * g.proj[1][1] * 0.5 * g.viewport.y / d0, 1.0, 48.0);
+    // Pixels per metre at depth d0 = 1/z0: proj[1][1] * height / 2 / d0.
+    let px_per_m = g.proj[1][1] * 0.5 * g.water_viewport.y * z0;
+    let radius_px = clamp(g.params.y * r * px_per_m, 1.0, 48.0);
     let stride = max(1, i32(ceil(radius_px / f32(MAX_TAPS))));
     let taps = i32(ceil(radius_px / f32(stride)));
     let sigma_s = max(radius_px * 0.5, 0.5);
-    let range = 3.0 * r;
+    // Three particle radii of depth, in z: dz = z^2 dd.
+    let range = 1.5 * r * z0 * z0;
+    // A surface 10 degrees above grazing changes depth by 5.7 pixel widths per pixel.
+    let max_slope = 5.7 / px_per_m * z0 * z0;
+    let s = slope(pixel, dir, max(1, i32(radius_px * 0.5)), z0, range, max_slope);
     var sum = 0.0;
     var weight = 0.0;
     for (var k = -taps; k <= taps; k++) {
-        let q = clamp(pixel + dir * (k * stride), vec2<i32>(0), size - 1);
-        let d = textureLoad(depth_in, q, 0).r;
-        if d <= 0.0 {
+        let z = z_at(pixel + dir * (k * stride));
+        let offset = f32(k * stride);
+        if z <= 0.0 || abs(z - (z0 + s * offset)) > range {
             continue;
         }
-        if abs(d - d0) > range {
-            continue;
-        }
-        let s = f32(k * stride);
-        let w = exp(-s * s / (2.0 * sigma_s * sigma_s));
-        sum += d * w;
+        let w = exp(-offset * offset / (2.0 * sigma_s * sigma_s));
+        sum += z * w;
         weight += w;
     }
     return sum / weight;
