@@ -17,19 +17,14 @@ const SMOOTH: &str = include_str!("shaders/smooth.wgsl");
 const SURFACE: &str = include_str!("shaders/surface.wgsl");
 const COMPOSITE: &str = include_str!("shaders/composite.wgsl");
 
-/// A fluid particle as an instance: its centre (the renderer uploads the
-/// centres alone, the water's first, then the spray and foam).
-pub const PARTICLE_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: std::mem::size_of::<[f32; 3]>() as u64,
-    step_mode: wgpu::VertexStepMode::Instance,
-    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-};
-
 pub struct Layouts {
     pub globals: wgpu::BindGroupLayout,
     pub shadow_read: wgpu::BindGroupLayout,
     pub smooth_input: wgpu::BindGroupLayout,
     pub composite_inputs: wgpu::BindGroupLayout,
+    pub surface_inputs: wgpu::BindGroupLayout,
+    /// The particles' centres, read by the vertex shaders (shaders/particles.wgsl).
+    pub particles: wgpu::BindGroupLayout,
 }
 
 fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
@@ -86,6 +81,28 @@ impl Layouts {
                 ],
             ),
             smooth_input: layout("smooth input", &[texture_entry(0, UNFILTERED)]),
+            particles: layout(
+                "particles",
+                &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                }],
+            ),
+            surface_inputs: layout(
+                "surface inputs",
+                &[
+                    texture_entry(0, UNFILTERED),
+                    texture_entry(1, UNFILTERED),
+                    texture_entry(2, wgpu::TextureSampleType::Float { filterable: true }),
+                    sampler_entry(3, wgpu::SamplerBindingType::Filtering),
+                ],
+            ),
             composite_inputs: layout(
                 "composite inputs",
                 &[
@@ -233,8 +250,9 @@ impl Pipelines {
         let b = Builder { device };
         let mesh_module = b.module("mesh", &[GLOBALS, SHADOW_LOOKUP, MESH]);
         let particle_module = b.module("particles", &[GLOBALS, PARTICLES]);
-        let composite_module = b.module("composite", &[GLOBALS, SHADOW_LOOKUP, COMPOSITE]);
+        let composite_module = b.module("composite", &[GLOBALS, COMPOSITE]);
         let only_globals = b.layout(&[&layouts.globals]);
+        let particle_layout = b.layout(&[&layouts.globals, &layouts.particles]);
         let lit = b.layout(&[&layouts.globals, &layouts.shadow_read]);
         let composite_layout = b.layout(&[
             &layouts.globals,
@@ -242,7 +260,6 @@ impl Pipelines {
             &layouts.composite_inputs,
         ]);
         let mesh_buffers = [Some(Vertex::LAYOUT)];
-        let particle_buffers = [Some(PARTICLE_LAYOUT)];
         let colour = [target(COLOUR_FORMAT, None)];
         let linear_depth = [target(LINEAR_DEPTH_FORMAT, None)];
         let cull = Some(wgpu::Face::Back);
@@ -263,11 +280,11 @@ impl Pipelines {
         let shadow_particles = enabled.shadows.then(|| {
             b.build(Spec {
                 label: "shadow: particles",
-                layout: &only_globals,
+                layout: &particle_layout,
                 module: &particle_module,
                 vs: "vs_light",
                 fs: Some("fs_shadow"),
-                buffers: &particle_buffers,
+                buffers: &[],
                 targets: &[],
                 depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
                 cull: None,
@@ -315,11 +332,11 @@ impl Pipelines {
         let thickness = (enabled.thickness && !enabled.fused_water).then(|| {
             b.build(Spec {
                 label: "thickness",
-                layout: &only_globals,
+                layout: &particle_layout,
                 module: &particle_module,
                 vs: "vs_camera",
                 fs: Some("fs_thickness"),
-                buffers: &particle_buffers,
+                buffers: &[],
                 targets: &[target(THICKNESS_FORMAT, Some(additive))],
                 depth: None,
                 cull: None,
@@ -332,7 +349,7 @@ impl Pipelines {
             ];
             b.build(Spec {
                 label: "water depth and thickness",
-                layout: &only_globals,
+                layout: &particle_layout,
                 module: &particle_module,
                 vs: "vs_camera",
                 fs: Some(if enabled.thickness {
@@ -340,7 +357,7 @@ impl Pipelines {
                 } else {
                     "fs_water_depth"
                 }),
-                buffers: &particle_buffers,
+                buffers: &[],
                 targets: if enabled.thickness {
                     &with_thickness
                 } else {
@@ -352,11 +369,11 @@ impl Pipelines {
         } else {
             b.build(Spec {
                 label: "water depth",
-                layout: &only_globals,
+                layout: &particle_layout,
                 module: &particle_module,
                 vs: "vs_camera",
                 fs: Some("fs_depth"),
-                buffers: &particle_buffers,
+                buffers: &[],
                 targets: &linear_depth,
                 depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
                 cull: None,
@@ -386,8 +403,12 @@ impl Pipelines {
             (None, None)
         };
         let surface = {
-            let module = b.module("surface", &[GLOBALS, SURFACE]);
-            let layout = b.layout(&[&layouts.globals, &layouts.smooth_input]);
+            let module = b.module("surface", &[GLOBALS, SHADOW_LOOKUP, SURFACE]);
+            let layout = b.layout(&[
+                &layouts.globals,
+                &layouts.shadow_read,
+                &layouts.surface_inputs,
+            ]);
             b.build(Spec {
                 label: "water surface",
                 layout: &layout,
@@ -402,11 +423,11 @@ impl Pipelines {
         };
         let diffuse = b.build(Spec {
             label: "spray and foam",
-            layout: &b.layout(&[&layouts.globals, &layouts.smooth_input]),
+            layout: &b.layout(&[&layouts.globals, &layouts.particles, &layouts.smooth_input]),
             module: &particle_module,
             vs: "vs_diffuse",
             fs: Some("fs_diffuse"),
-            buffers: &particle_buffers,
+            buffers: &[],
             targets: &[target(
                 output_format,
                 Some(wgpu::BlendState::ALPHA_BLENDING),

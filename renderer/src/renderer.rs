@@ -144,6 +144,7 @@ pub struct Renderer {
     static_indices: u32,
     /// Particle centres: the water's first, then the spray and foam.
     particles: wgpu::Buffer,
+    particles_group: wgpu::BindGroup,
     /// The centres as uploaded (scratch, kept for its capacity).
     centres: Vec<[f32; 3]>,
     water_count: u32,
@@ -238,6 +239,7 @@ impl Renderer {
         });
         let static_indices = solids.fixed_index_count();
         let particles = particle_buffer(device, 1024);
+        let particles_group = particle_group(device, &layouts, &particles);
         let camera = CameraState::from_description(&desc);
         let light = LightFrame::new(&desc);
         let targets = Targets::new(
@@ -263,6 +265,7 @@ impl Renderer {
             index_buffer,
             static_indices,
             particles,
+            particles_group,
             centres: Vec::new(),
             water_count: 0,
             diffuse_count: 0,
@@ -346,6 +349,7 @@ impl Renderer {
         if bytes.len() as u64 > self.particles.size() {
             let capacity = self.centres.len().next_power_of_two();
             self.particles = particle_buffer(&gpu.device, capacity);
+            self.particles_group = particle_group(&gpu.device, &self.layouts, &self.particles);
         }
         if !bytes.is_empty() {
             gpu.queue.write_buffer(&self.particles, 0, bytes);
@@ -418,16 +422,16 @@ impl Renderer {
     /// The water's particles, one triangle each (shaders/particles.wgsl).
     fn draw_particles(&self, rp: &mut wgpu::RenderPass<'_>) {
         if self.water_count > 0 {
-            rp.set_vertex_buffer(0, self.particles.slice(..));
-            rp.draw(0..3, 0..self.water_count);
+            rp.set_bind_group(1, &self.particles_group, &[]);
+            rp.draw(0..3 * self.water_count, 0..1);
         }
     }
 
     fn draw_diffuse(&self, rp: &mut wgpu::RenderPass<'_>) {
         if self.diffuse_count > 0 {
-            rp.set_vertex_buffer(0, self.particles.slice(..));
-            let first = self.water_count;
-            rp.draw(0..3, first..first + self.diffuse_count);
+            rp.set_bind_group(1, &self.particles_group, &[]);
+            let first = 3 * self.water_count;
+            rp.draw(first..first + 3 * self.diffuse_count, 0..1);
         }
     }
 
@@ -538,7 +542,8 @@ impl Renderer {
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
-                rp.set_bind_group(1, &t.surface_group, &[]);
+                rp.set_bind_group(1, &self.shadow_read_group, &[]);
+                rp.set_bind_group(2, &t.surface_group, &[]);
                 rp.set_pipeline(&p.surface);
                 rp.draw(0..3, 0..1);
             }
@@ -558,7 +563,7 @@ impl Renderer {
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
-                rp.set_bind_group(1, &t.diffuse_group, &[]);
+                rp.set_bind_group(2, &t.diffuse_group, &[]);
                 rp.set_pipeline(&p.diffuse);
                 self.draw_diffuse(&mut rp);
             }
@@ -617,8 +622,23 @@ fn particle_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("particles"),
         size: (capacity.max(1) * std::mem::size_of::<[f32; 3]>()) as u64,
-        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
+    })
+}
+
+fn particle_group(
+    device: &wgpu::Device,
+    layouts: &Layouts,
+    buffer: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("particles"),
+        layout: &layouts.particles,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
     })
 }
 
@@ -683,14 +703,26 @@ impl Targets {
             .as_ref()
             .map(|(_, out)| out)
             .unwrap_or(&raw_depth);
-        let surface_group = input(smoothed);
-        let diffuse_group = input(smoothed);
         fn view(binding: u32, v: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
             wgpu::BindGroupEntry {
                 binding,
                 resource: wgpu::BindingResource::TextureView(v),
             }
         }
+        let surface_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("surface inputs"),
+            layout: &layouts.surface_inputs,
+            entries: &[
+                view(0, smoothed),
+                view(1, &thickness_view),
+                view(2, &scene_colour),
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(linear_sampler),
+                },
+            ],
+        });
+        let diffuse_group = input(smoothed);
         let composite_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("composite inputs"),
             layout: &layouts.composite_inputs,

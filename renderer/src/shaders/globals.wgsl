@@ -52,3 +52,12 @@ fn eye_position_in(q: vec2<f32>, d: f32, viewport: vec4<f32>) -> vec3<f32> {
     let ndc = vec2<f32>(q.x * viewport.z * 2.0 - 1.0, 1.0 - q.y * viewport.w * 2.0);
     return vec3<f32>(ndc.x / g.proj[0][0] * d, ndc.y / g.proj[1][1] * d, -d);
 }
+
+// Debug view of a linear depth: near is bright, none is black.
+fn show_depth(d: f32) -> vec3<f32> {
+    if d <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let far = g.params.x * 4000.0;
+    return vec3<f32>(1.0 - clamp(d / far, 0.0, 1.0));
+}

@@ -1,6 +1,9 @@
 // Fluid particles as sphere impostors: camera-facing triangles whose fragments
 // lie on the sphere of the particle radius (one triangle around the disk rather
-// than a quad of two: a CPU rasteriser's cost follows the triangles). Four uses: the water's depth (linear
+// than a quad of two: a CPU rasteriser's cost follows the triangles). The
+// vertex shaders read the centres from a storage buffer, vertex 3 i + k being
+// corner k of particle i: one draw of 3 n vertices, not n instances of 3, which
+// a CPU rasteriser runs as n small draws. Four uses: the water's depth (linear
 // view depth, nearest sphere), its thickness (additive), the shadow map, and
 // the spray and foam drawn as small bright points.
 //
@@ -26,6 +29,14 @@ const CORNERS: array<vec2<f32>, 3> = array<vec2<f32>, 3>(
     vec2<f32>(-1.7320508, -1.0), vec2<f32>(1.7320508, -1.0), vec2<f32>(0.0, 2.0)
 );
 
+// The centres, x y z each (the water's particles first, then the spray and foam).
+@group(1) @binding(0) var<storage, read> centres: array<f32>;
+
+fn centre(v: u32) -> vec3<f32> {
+    let i = 3u * (v / 3u);
+    return vec3<f32>(centres[i], centres[i + 1u], centres[i + 2u]);
+}
+
 // Drawn radius of a spray or foam point, in particle radii.
 const DIFFUSE_RADIUS: f32 = 0.45;
 
@@ -43,18 +54,18 @@ fn impostor(position: vec3<f32>, r: f32, corner: u32, view: mat4x4<f32>, proj: m
 }
 
 @vertex
-fn vs_camera(@location(0) position: vec3<f32>, @builtin(vertex_index) i: u32) -> ImpostorOut {
-    return impostor(position, g.params.x, i, g.view, g.proj);
+fn vs_camera(@builtin(vertex_index) v: u32) -> ImpostorOut {
+    return impostor(centre(v), g.params.x, v % 3u, g.view, g.proj);
 }
 
 @vertex
-fn vs_light(@location(0) position: vec3<f32>, @builtin(vertex_index) i: u32) -> ImpostorOut {
-    return impostor(position, g.params.x, i, g.light_view, g.light_proj);
+fn vs_light(@builtin(vertex_index) v: u32) -> ImpostorOut {
+    return impostor(centre(v), g.params.x, v % 3u, g.light_view, g.light_proj);
 }
 
 @vertex
-fn vs_diffuse(@location(0) position: vec3<f32>, @builtin(vertex_index) i: u32) -> ImpostorOut {
-    return impostor(position, DIFFUSE_RADIUS * g.params.x, i, g.view, g.proj);
+fn vs_diffuse(@builtin(vertex_index) v: u32) -> ImpostorOut {
+    return impostor(centre(v), DIFFUSE_RADIUS * g.params.x, v % 3u, g.view, g.proj);
 }
 
 // Point on the sphere seen through this fragment (eye space of the pass), or
@@ -139,7 +150,7 @@ fn fs_shadow(in: ImpostorOut) {
 }
 
 // The water's smoothed inverse depth (water resolution), to tell foam from spray.
-@group(1) @binding(0) var water_depth: texture_2d<f32>;
+@group(2) @binding(0) var water_depth: texture_2d<f32>;
 
 @fragment
 fn fs_diffuse(in: ImpostorOut) -> @location(0) vec4<f32> {
