@@ -293,6 +293,7 @@ pub fn run(args: RunArgs) -> ExitCode {
 
     let mut interrupted = false;
     let mut failure: Option<String> = None;
+    let mut renderer_failure: Option<String> = None;
     while !running.is_empty() {
         let event = if interrupted {
             match rx.recv_timeout(STOP_GRACE) {
@@ -337,11 +338,12 @@ pub fn run(args: RunArgs) -> ExitCode {
                 if name == RENDERER {
                     // The renderer may be closed (or fail) without stopping the run.
                     if !ok && !interrupted {
+                        let how = status.as_ref().map(|s| describe(*s)).unwrap_or_default();
                         eprintln!(
-                            "warning: the renderer {}; the simulation goes on{}",
-                            status.as_ref().map(|s| describe(*s)).unwrap_or_default(),
+                            "warning: the renderer {how}; the simulation goes on{}",
                             tail_text(&p)
                         );
+                        renderer_failure = Some(how);
                     }
                     continue;
                 }
@@ -373,6 +375,12 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
     // A process that was killed leaves its shared memory; remove it now.
     services::remove_dead_nodes();
+    // Below the solver's summary, in its format.
+    if let Some(how) = renderer_failure {
+        eprintln!(
+            "renderer       {how} during the run (its warning above has its last error output)"
+        );
+    }
     if let Some(msg) = failure {
         eprintln!("error: {msg}");
         return ExitCode::FAILURE;

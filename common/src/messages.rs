@@ -38,7 +38,16 @@ pub struct FrameHeader {
     pub rest_density: f32,
     /// Particle spacing, m (lets a renderer size its spheres).
     pub spacing: f32,
+    /// Bit 0, [`FRAME_LAST`]: no frame follows this one (protocol version 5).
+    pub flags: u32,
+    /// Zero.
+    pub reserved: u32,
 }
+
+/// [`FrameHeader::flags`]: the run's last frame. A run that ends at its duration
+/// sets it on frame `frames - 1`; one stopped early (Ctrl-C) sends its last frame
+/// again with it set; one that fails sends none (its publisher goes away).
+pub const FRAME_LAST: u32 = 1;
 
 /// The force and torque the fluid exerts on one body during one fluid step
 /// (Akinci 2012's boundary reaction, summed over the body's samples).
@@ -125,7 +134,7 @@ pub struct DescriptionHeader {
 }
 
 /// Protocol version, bumped on any change to a layout or a service name.
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 
 #[cfg(test)]
 mod tests {
@@ -148,13 +157,15 @@ mod tests {
 
     #[test]
     fn frame_header_layout_matches_the_protocol_page() {
-        // docs/protocol.md: 40 bytes, alignment 8, fields at these offsets.
-        assert_eq!(std::mem::size_of::<FrameHeader>(), 40);
+        // docs/protocol.md: 48 bytes, alignment 8, fields at these offsets.
+        assert_eq!(std::mem::size_of::<FrameHeader>(), 48);
         assert_eq!(std::mem::align_of::<FrameHeader>(), 8);
         assert_eq!(std::mem::offset_of!(FrameHeader, t), 16);
         assert_eq!(std::mem::offset_of!(FrameHeader, count), 24);
         assert_eq!(std::mem::offset_of!(FrameHeader, rest_density), 32);
         assert_eq!(std::mem::offset_of!(FrameHeader, spacing), 36);
+        assert_eq!(std::mem::offset_of!(FrameHeader, flags), 40);
+        assert_eq!(std::mem::offset_of!(FrameHeader, reserved), 44);
         assert_eq!(std::mem::offset_of!(FluidParticle, rho), 24);
     }
 

@@ -91,6 +91,11 @@ fn service_name(name: &str) -> Result<ServiceName, String> {
         .map_err(|e| format!("iceoryx2: bad service name {name}: {e:?}"))
 }
 
+/// Processes (iceoryx2 nodes) that may have a service of a run open at once:
+/// the solver, the rigid process, the launcher's tools and renderers, each node
+/// one (iceoryx2's own default, stated so that every side asks for the same).
+pub const MAX_NODES: usize = 20;
+
 /// Opens or creates the run's force service: one publisher (the solver), one
 /// subscriber (the rigid process), no history (forces belong to one step).
 pub fn open_body_forces(
@@ -105,6 +110,8 @@ pub fn open_body_forces(
         .max_subscribers(2)
         .history_size(0)
         .subscriber_max_buffer_size(4)
+        .subscriber_max_borrowed_samples(2)
+        .max_nodes(MAX_NODES)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
@@ -125,6 +132,8 @@ pub fn open_body_poses(
         .max_subscribers(8)
         .history_size(1)
         .subscriber_max_buffer_size(4)
+        .subscriber_max_borrowed_samples(2)
+        .max_nodes(MAX_NODES)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
@@ -144,6 +153,8 @@ pub fn open_scene_description(
         .max_subscribers(8)
         .history_size(1)
         .subscriber_max_buffer_size(1)
+        .subscriber_max_borrowed_samples(1)
+        .max_nodes(MAX_NODES)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))
@@ -155,6 +166,7 @@ pub fn open_wakeup(node: &Node<ipc::Service>, name: &str) -> Result<Wakeup, Stri
         .event()
         .max_notifiers(2)
         .max_listeners(2)
+        .max_nodes(MAX_NODES)
         .open_or_create()
         .map_err(|e| format!("iceoryx2: cannot open the event service {name}: {e:?}"))
 }
@@ -179,6 +191,8 @@ pub fn open_fluid_frames(
         .max_subscribers(8)
         .history_size(1)
         .subscriber_max_buffer_size(2)
+        .subscriber_max_borrowed_samples(2)
+        .max_nodes(MAX_NODES)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| format!("iceoryx2: cannot open the service {name}: {e:?}"))

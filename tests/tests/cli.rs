@@ -337,6 +337,68 @@ fn frames_are_published_over_iceoryx2() {
     );
     assert!((last.t - 0.1).abs() < 1e-9);
     assert_eq!(last.spacing, 0.01);
+    // The last frame says so; none before it does.
+    assert_eq!(last.flags, common::messages::FRAME_LAST);
+    assert!(frames[..frames.len() - 1].iter().all(|h| h.flags == 0));
+}
+
+#[test]
+fn a_run_stopped_early_sends_its_last_frame_again_marked_the_last() {
+    let prefix =
+        common::services::ServicePrefix::new(&format!("stop-{}", std::process::id())).unwrap();
+    let node = common::services::node().unwrap();
+    let service = common::services::open_fluid_frames(&node, &prefix).unwrap();
+    let subscriber = service.subscriber_builder().create().unwrap();
+    let mut child = wcsph()
+        .args([
+            "proc",
+            "solver",
+            "--scene",
+            "scenes/dam_break.toml",
+            "--quiet",
+            "--prefix",
+            prefix.as_str(),
+            "--set",
+            "spacing=0.01",
+            "--set",
+            "output.duration=100",
+            "--set",
+            "output.fps=200",
+        ])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let mut frames = Vec::new();
+    let mut stopped = false;
+    loop {
+        while let Some(sample) = subscriber.receive().unwrap() {
+            frames.push(*sample.user_header());
+        }
+        if !stopped && frames.len() >= 3 {
+            // Ctrl-C, as the launcher passes it on.
+            unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+            stopped = true;
+        }
+        if child.try_wait().unwrap().is_some() {
+            while let Some(sample) = subscriber.receive().unwrap() {
+                frames.push(*sample.user_header());
+            }
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no stop");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let n = frames.len();
+    assert!(n >= 4, "{n} frames");
+    let (before, last) = (frames[n - 2], frames[n - 1]);
+    assert_eq!(last.flags, common::messages::FRAME_LAST);
+    assert_eq!(
+        (last.frame, last.step, last.t),
+        (before.frame, before.step, before.t),
+        "the marked frame repeats the last one"
+    );
+    assert!(frames[..n - 1].iter().all(|h| h.flags == 0));
 }
 
 #[test]

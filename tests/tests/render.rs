@@ -189,6 +189,31 @@ fn a_renderer_command_gets_the_run_prefix() {
 }
 
 #[test]
+fn a_renderer_that_fails_is_reported_in_the_summary_and_the_run_goes_on() {
+    let dir = temp_dir("render_fails");
+    let scene = scene_file(&dir);
+    let out = wcsph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--renderer",
+        "exit 3",
+        "--set",
+        "output.duration=0.05",
+    ])
+    .output()
+    .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("renderer ") && l.contains("exited with code 3")),
+        "no summary line for the renderer:\n{stderr}"
+    );
+}
+
+#[test]
 fn a_renderer_that_hangs_does_not_hold_the_simulation_up() {
     let dir = temp_dir("render_stall");
     let scene = scene_file(&dir);

@@ -180,6 +180,28 @@ mod tests {
     }
 
     #[test]
+    fn the_protocol_pages_examples_evaluate_to_their_values() {
+        // docs/protocol.md, "Motion formulas".
+        let at = |f: &str, t: f64| {
+            Trajectory::new(&motion(Some([f, "0", "0"]), None))
+                .unwrap()
+                .pose(t)
+                .unwrap()
+                .translation
+                .x
+        };
+        let t = 0.3;
+        assert!(
+            (at("0.01 * math::sin(2 * pi * t)", t) - 0.01 * (0.6 * std::f64::consts::PI).sin())
+                .abs()
+                < 1e-12
+        );
+        assert!((at("if(t < 1, 0.2 * t, 0.2)", t) - 0.06).abs() < 1e-12);
+        assert!((at("if(t < 1, 0.2 * t, 0.2)", 2.0) - 0.2).abs() < 1e-12);
+        assert!((at("0.1 * t ^ 2", t) - 0.009).abs() < 1e-12);
+    }
+
+    #[test]
     fn a_sine_translation_has_its_analytic_velocity() {
         let tr = Trajectory::new(&motion(
             Some(["0.1 * math::sin(2 * pi * t)", "0", "0"]),

@@ -63,6 +63,17 @@ impl Live {
                 prefix.fluid_frames()
             )
         })?;
+        // And to poses: the rigid process publishes them from the first step,
+        // before a renderer could read from the description that the run has
+        // bodies. A run without bodies has no pose publisher; the subscription
+        // is dropped once the description says so.
+        let poses_service = services::open_body_poses(&node, prefix)?;
+        let poses_sub = poses_service.subscriber_builder().create().map_err(|e| {
+            format!(
+                "iceoryx2: cannot subscribe to {}: {e:?}",
+                prefix.body_poses()
+            )
+        })?;
         let start = Instant::now();
         let description = loop {
             if let Some(sample) = desc_sub
@@ -84,18 +95,7 @@ impl Live {
             }
             std::thread::sleep(POLL);
         };
-        let poses = if description.bodies.is_empty() {
-            None
-        } else {
-            let service = services::open_body_poses(&node, prefix)?;
-            let sub = service.subscriber_builder().create().map_err(|e| {
-                format!(
-                    "iceoryx2: cannot subscribe to {}: {e:?}",
-                    prefix.body_poses()
-                )
-            })?;
-            Some((sub, service))
-        };
+        let poses = (!description.bodies.is_empty()).then_some((poses_sub, poses_service));
         Ok(Self {
             description,
             frame: None,

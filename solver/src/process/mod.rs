@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use common::messages::{FluidParticle, FrameHeader};
+use common::messages::{FRAME_LAST, FluidParticle, FrameHeader};
 use common::scene::Scene;
 use common::services::ServicePrefix;
 
@@ -122,6 +122,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
     if let (Some(p), Some(_)) = (probes.as_mut(), resumed) {
         p.truncate_after(sim.t);
     }
+    let mut last_published: Option<FrameHeader> = None;
     let mut emit = |sim: &Simulation,
                     frame: u64,
                     particles: &mut Vec<FluidParticle>,
@@ -145,8 +146,11 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
                 count: particles.len() as u64,
                 rest_density: sim.params.rho0,
                 spacing: sim.params.spacing,
+                flags: if frame == frames_total { FRAME_LAST } else { 0 },
+                reserved: 0,
             };
             p.publish(header, particles)?;
+            last_published = Some(header);
         }
         Ok(())
     };
@@ -204,6 +208,19 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
         progress.update(&sim, &report, start.elapsed());
     }
     progress.finish();
+    if ending == Ending::Stopped
+        && let (Some(p), Some(last)) = (config.publisher.as_ref(), last_published)
+    {
+        // A run stopped early sends its last frame again, marked the last
+        // (docs/protocol.md); `particles` still holds it.
+        p.publish(
+            FrameHeader {
+                flags: FRAME_LAST,
+                ..last
+            },
+            &particles,
+        )?;
+    }
     sim.finish();
     let summary = Summary::new(
         &sim,
