@@ -1,8 +1,9 @@
-//! How the water looks, asserted on the normals view of a simulated state
+//! How the water looks, asserted on the normals view of simulated states
 //! (lavapipe in CI): still water renders flat, seen from high and at a grazing
-//! angle (where rows of particles used to read as ridges). Spray and foam: the
-//! solver's density tells a lone particle from the water's surface at the
-//! renderer's threshold.
+//! angle (where rows of particles used to read as ridges), and a flowing
+//! surface shows no rows of particles as stripes. Spray and foam: the solver's
+//! density tells a lone particle from the water's surface at the renderer's
+//! threshold.
 
 use glam::{Mat3, Mat4, Vec3, Vec4Swizzles};
 
@@ -270,5 +271,102 @@ fn the_solvers_density_tells_a_lone_particle_from_the_surface() {
     assert!(
         alone < DIFFUSE_DENSITY,
         "a lone particle reads {alone:.3} rho0, over the spray threshold {DIFFUSE_DENSITY}"
+    );
+}
+
+/// Samples per window of the spectrum along image columns.
+const WINDOW: usize = 64;
+
+/// Mean power of the eye-space normal's vertical component along image
+/// columns, per frequency (cycles per WINDOW pixels), over every stretch of
+/// WINDOW pixels in a column where the water's surface is gently sloped (its
+/// normal within 30 degrees of vertical: the flat part of the flow, where rows
+/// of particles seen at a grazing angle would read as ridges); mean removed,
+/// Hann window.
+fn column_spectrum(view: &Normals, size: (u32, u32)) -> (Vec<f64>, usize) {
+    let mut power = vec![0.0; WINDOW / 2 + 1];
+    let mut windows = 0;
+    let hann: Vec<f64> = (0..WINDOW)
+        .map(|k| 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / WINDOW as f64).cos())
+        .collect();
+    for x in 0..size.0 {
+        let mut run: Vec<f64> = Vec::new();
+        for y in 0..=size.1 {
+            let n = (y < size.1)
+                .then(|| view.world_normal(x, y))
+                .flatten()
+                .filter(|n| n.y > 30f32.to_radians().cos())
+                .map(|n| (Mat3::from_mat4(view.view) * n).y as f64);
+            if let Some(v) = n {
+                run.push(v);
+                continue;
+            }
+            for w in run.chunks_exact(WINDOW) {
+                let mean = w.iter().sum::<f64>() / WINDOW as f64;
+                for (j, p) in power.iter_mut().enumerate() {
+                    let (mut re, mut im) = (0.0, 0.0);
+                    for (k, v) in w.iter().enumerate() {
+                        let a = std::f64::consts::TAU * (j * k) as f64 / WINDOW as f64;
+                        re += (v - mean) * hann[k] * a.cos();
+                        im -= (v - mean) * hann[k] * a.sin();
+                    }
+                    *p += re * re + im * im;
+                }
+                windows += 1;
+            }
+            run.clear();
+        }
+    }
+    for p in &mut power {
+        *p /= windows.max(1) as f64;
+    }
+    (power, windows)
+}
+
+/// A bin of the spectrum against the mean of the bins two either side: a
+/// smooth surface's spectrum falls with frequency and is convex, so this stays
+/// near or under 1 (measured: at most 1.0 over the rows' band); a periodic
+/// pattern lifts its bin above its neighbours (strided smoothing taps, a
+/// suspect for the stripes: 3.5).
+const PEAK_RATIO: f64 = 2.0;
+
+#[test]
+fn a_dam_break_frame_shows_no_rows_of_particles() {
+    let Some(gpu) = gpu() else { return };
+    // The default demo (a dam break into a pool) at 0.4 s: the surge runs along
+    // the pool, whose surface the camera sees at a grazing angle.
+    let scene = scene("default", &["output.duration=0.4"]);
+    let mut sim = Simulation::new(&scene).unwrap();
+    run_frames(&mut sim, 10.0, scene.output.duration, |_| {});
+    let frame = particles(&sim);
+    let desc = common::view::describe(&scene).unwrap();
+    let eye = Vec3::from(desc.camera.eye);
+    let target = Vec3::from(desc.camera.target);
+    let view = Normals::render(&gpu, desc.clone(), eye, target, &frame, "dam_break");
+    // The rows' period along a column: one spacing towards the camera, on the
+    // water, at the centre of the particles.
+    let n = frame.len() as f32;
+    let centre = frame.iter().map(|p| Vec3::from(p.x)).sum::<Vec3>() / n;
+    let towards = (eye - centre).with_y(0.0).normalize();
+    let dx = scene.spacing as f32;
+    let (a, b) = (view.project(centre), view.project(centre + dx * towards));
+    let period = (b.1 - a.1).abs();
+    let rows = WINDOW as f32 / period;
+    let (power, windows) = column_spectrum(&view, SIZE);
+    let spectrum: Vec<String> = power.iter().map(|p| format!("{p:.1e}")).collect();
+    println!(
+        "rows every {period:.1} pixels (bin {rows:.1} of {WINDOW}); {windows} windows; spectrum {}",
+        spectrum.join(" ")
+    );
+    assert!(windows >= 20, "only {windows} windows of flat water");
+    let band = (0.7 * rows).floor() as usize..=((1.4 * rows).ceil() as usize).min(power.len() - 3);
+    let (worst, at) = band
+        .map(|j| (power[j] / (0.5 * (power[j - 2] + power[j + 2])), j))
+        .fold((0.0, 0), |m, x| if x.0 > m.0 { x } else { m });
+    println!("largest peak in the rows' band: {worst:.2} at bin {at}");
+    assert!(
+        worst <= PEAK_RATIO,
+        "the normals along image columns peak at bin {at} of {WINDOW} (rows every {period:.1} \
+         pixels): {worst:.2} times the bins two either side (at most {PEAK_RATIO})"
     );
 }
