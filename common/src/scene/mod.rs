@@ -2,7 +2,7 @@
 //!
 //! A scene names the domain, the particle spacing, the fluid blocks, the static
 //! boundaries, the physics, the effects switched on, and the output. See the
-//! README's scene reference; `scenes/` has examples.
+//! docs/scenes.md's scene reference; `scenes/` has examples.
 
 mod error;
 pub mod files;
