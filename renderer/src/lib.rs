@@ -27,4 +27,4 @@ pub use camera::CameraState;
 pub use globals::DebugView;
 pub use gpu::{Gpu, GpuError};
 pub use image::{Image, Offscreen};
-pub use renderer::{DIFFUSE_DENSITY, FrameInput, Pass, Renderer, WATER_DOWNSAMPLE};
+pub use renderer::{DIFFUSE_DENSITY, FrameInput, Pass, RenderOptions, Renderer, WATER_DOWNSAMPLE};

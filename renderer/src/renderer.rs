@@ -37,6 +37,15 @@ pub const WATER_DOWNSAMPLE: u32 = 2;
 /// kernel's share only). See shaders/particles.wgsl.
 pub const DIFFUSE_DENSITY: f32 = 0.5;
 
+/// How a renderer draws, beyond what the scene asks for.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// The water's depth and thickness in two passes, the depth with a depth
+    /// buffer, even where the device could blend them into one (the path of
+    /// devices without `FLOAT32_BLENDABLE`; tests draw both).
+    pub separate_water_passes: bool,
+}
+
 /// A pass of the frame, in the order they run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pass {
@@ -163,14 +172,26 @@ impl Renderer {
         output_format: wgpu::TextureFormat,
         size: (u32, u32),
     ) -> Self {
+        Self::with_options(gpu, desc, output_format, size, RenderOptions::default())
+    }
+
+    /// [`Renderer::new`] with `options`.
+    pub fn with_options(
+        gpu: &Gpu,
+        desc: SceneDescription,
+        output_format: wgpu::TextureFormat,
+        size: (u32, u32),
+        options: RenderOptions,
+    ) -> Self {
         let device = &gpu.device;
         let enabled = Enabled {
             shadows: desc.shadows,
             thickness: desc.water.thickness,
             smoothing: desc.water.smoothing > 0.0,
-            fused_water: device
-                .features()
-                .contains(wgpu::Features::FLOAT32_BLENDABLE),
+            fused_water: !options.separate_water_passes
+                && device
+                    .features()
+                    .contains(wgpu::Features::FLOAT32_BLENDABLE),
         };
         let layouts = Layouts::new(device);
         let pipelines = Pipelines::new(device, &layouts, output_format, enabled);

@@ -6,7 +6,7 @@ use glam::{Vec3, Vec4Swizzles};
 
 use common::messages::FluidParticle;
 use common::view::{Camera, DRAW_RADIUS, Light, Mesh, SceneDescription, Sky, Water};
-use wcsph_renderer::{FrameInput, Gpu, Image, Offscreen, Pass, Renderer};
+use wcsph_renderer::{FrameInput, Gpu, Image, Offscreen, Pass, RenderOptions, Renderer};
 
 /// The device, or None (with the package to install) outside CI.
 fn gpu() -> Option<Gpu> {
@@ -399,4 +399,47 @@ fn passes_a_scene_switches_off_are_not_run() {
     let water = shot.render(&block([-0.1, 0.0, -0.1], [0.1, 0.1, 0.1]));
     let px = shot.project(Vec3::new(0.0, 0.05, 0.1)).unwrap();
     assert!(diff(&water, &empty, px.0, px.1) > 15);
+}
+
+#[test]
+fn one_pass_for_depth_and_thickness_draws_what_two_passes_draw() {
+    let Some(gpu) = gpu() else { return };
+    let desc = description([0.3, 0.5, 1.2], [0.0, 0.15, 0.0], 0.4);
+    let size = (320, 180);
+    let particles = block([-0.1, 0.1, -0.1], [0.1, 0.2, 0.1]);
+    let draw = |options: RenderOptions| {
+        let mut renderer =
+            Renderer::with_options(&gpu, desc.clone(), Offscreen::FORMAT, size, options);
+        renderer.update(
+            &gpu,
+            &FrameInput {
+                particles: &particles,
+                bodies: &[],
+                t: 0.0,
+            },
+        );
+        let passes = renderer.passes();
+        let img = Offscreen::new(&gpu, size).capture(&gpu, &renderer).unwrap();
+        (passes, img)
+    };
+    let (two_passes, separate) = draw(RenderOptions {
+        separate_water_passes: true,
+    });
+    assert!(two_passes.contains(&Pass::Thickness) && two_passes.contains(&Pass::FluidDepth));
+    let (passes, default) = draw(RenderOptions::default());
+    if !passes.contains(&Pass::Water) {
+        eprintln!("skipped: this device cannot blend 32-bit float targets");
+        return;
+    }
+    // The nearest sphere by blending 1/d with max, or by a depth buffer, and the
+    // same chords added up: the same picture but for rounding (at most 0.1 % of
+    // the pixels off by more than two levels).
+    let differing = (0..size.1)
+        .flat_map(|y| (0..size.0).map(move |x| (x, y)))
+        .filter(|&(x, y)| diff(&default, &separate, x, y) > 2)
+        .count();
+    assert!(
+        differing * 1000 <= (size.0 * size.1) as usize,
+        "{differing} pixels differ"
+    );
 }
