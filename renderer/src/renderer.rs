@@ -26,7 +26,7 @@ use crate::pipelines::{
 };
 
 /// Texels along a side of the shadow map.
-pub const SHADOW_MAP_SIZE: u32 = 1024;
+pub const SHADOW_MAP_SIZE: u32 = 768;
 
 /// The viewport's resolution over the water buffers', along each side.
 pub const WATER_DOWNSAMPLE: u32 = 2;

@@ -38,7 +38,7 @@ fn centre(v: u32) -> vec3<f32> {
 }
 
 // Drawn radius of a spray or foam point, in particle radii.
-const DIFFUSE_RADIUS: f32 = 0.45;
+const DIFFUSE_RADIUS: f32 = 0.3;
 
 fn impostor(position: vec3<f32>, r: f32, corner: u32, view: mat4x4<f32>, proj: mat4x4<f32>) -> ImpostorOut {
     var out: ImpostorOut;
