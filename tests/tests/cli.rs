@@ -271,14 +271,14 @@ fn ctrl_c_stops_cleanly_with_frames_intact() {
     assert!(check_export(&dir) >= 3);
 }
 
-#[test]
-fn frames_are_published_over_iceoryx2() {
-    let prefix =
-        common::services::ServicePrefix::new(&format!("test-{}", std::process::id())).unwrap();
-    let node = common::services::node().unwrap();
-    let service = common::services::open_fluid_frames(&node, &prefix).unwrap();
-    let subscriber = service.subscriber_builder().create().unwrap();
-    let mut child = wcsph()
+/// The fluid process alone on the dam break at spacing 0.01 under `prefix`, with
+/// `duration` and `fps`.
+fn solver_process(
+    prefix: &common::services::ServicePrefix,
+    duration: &str,
+    fps: &str,
+) -> std::process::Child {
+    wcsph()
         .args([
             "proc",
             "solver",
@@ -287,18 +287,26 @@ fn frames_are_published_over_iceoryx2() {
             "--quiet",
             "--prefix",
             prefix.as_str(),
-        ])
-        .args([
             "--set",
             "spacing=0.01",
             "--set",
-            "output.duration=0.1",
+            &format!("output.duration={duration}"),
             "--set",
-            "output.fps=50",
+            &format!("output.fps={fps}"),
         ])
         .stdout(Stdio::null())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn frames_are_published_over_iceoryx2() {
+    let prefix =
+        common::services::ServicePrefix::new(&format!("test-{}", std::process::id())).unwrap();
+    let node = common::services::node().unwrap();
+    let service = common::services::open_fluid_frames(&node, &prefix).unwrap();
+    let subscriber = service.subscriber_builder().create().unwrap();
+    let mut child = solver_process(&prefix, "0.1", "50");
     let start = Instant::now();
     let mut frames = Vec::new();
     loop {
@@ -349,25 +357,7 @@ fn a_run_stopped_early_sends_its_last_frame_again_marked_the_last() {
     let node = common::services::node().unwrap();
     let service = common::services::open_fluid_frames(&node, &prefix).unwrap();
     let subscriber = service.subscriber_builder().create().unwrap();
-    let mut child = wcsph()
-        .args([
-            "proc",
-            "solver",
-            "--scene",
-            "scenes/dam_break.toml",
-            "--quiet",
-            "--prefix",
-            prefix.as_str(),
-            "--set",
-            "spacing=0.01",
-            "--set",
-            "output.duration=100",
-            "--set",
-            "output.fps=200",
-        ])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = solver_process(&prefix, "100", "200");
     let start = Instant::now();
     let mut frames = Vec::new();
     let mut stopped = false;
