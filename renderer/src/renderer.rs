@@ -121,8 +121,9 @@ struct Targets {
     scene_colour: wgpu::TextureView,
     scene_depth: wgpu::TextureView,
     raw_depth: wgpu::TextureView,
-    /// The water depth pass's depth buffer (nearest sphere wins).
-    water_depth_buffer: wgpu::TextureView,
+    /// The water depth pass's depth buffer (nearest sphere wins), where depth
+    /// and thickness are two passes.
+    water_depth_buffer: Option<wgpu::TextureView>,
     surface: wgpu::TextureView,
     surface_group: wgpu::BindGroup,
     /// The water depth the spray and foam pass compares with.
@@ -522,7 +523,10 @@ impl Renderer {
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some(pass.name()),
                     color_attachments: &[colour_attachment(&t.raw_depth)],
-                    depth_stencil_attachment: Some(depth_attachment(&t.water_depth_buffer, true)),
+                    depth_stencil_attachment: t
+                        .water_depth_buffer
+                        .as_ref()
+                        .map(|view| depth_attachment(view, true)),
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
@@ -681,13 +685,15 @@ impl Targets {
         let water_texture =
             |label, format| texture(device, label, water_size, format, ATTACH_AND_READ);
         let raw_depth = water_texture("water depth", LINEAR_DEPTH_FORMAT);
-        let water_depth_buffer = texture(
-            device,
-            "water depth: depth buffer",
-            water_size,
-            DEPTH_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
+        let water_depth_buffer = (!enabled.fused_water).then(|| {
+            texture(
+                device,
+                "water depth: depth buffer",
+                water_size,
+                DEPTH_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+        });
         let smooth_tmp = enabled.smoothing.then(|| {
             (
                 water_texture("smoothing: half way", LINEAR_DEPTH_FORMAT),

@@ -9,17 +9,6 @@
 @group(2) @binding(4) var linear_sampler: sampler;
 @group(2) @binding(6) var scene_depth: texture_depth_2d;
 
-struct FullscreenOut {
-    @builtin(position) clip: vec4<f32>,
-};
-
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) i: u32) -> FullscreenOut {
-    var out: FullscreenOut;
-    out.clip = fullscreen_position(i);
-    return out;
-}
-
 // Eye-space position of pixel `q` at linear depth `d`.
 fn eye_position(q: vec2<f32>, d: f32) -> vec3<f32> {
     return eye_position_in(q, d, g.viewport);

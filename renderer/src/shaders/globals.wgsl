@@ -46,6 +46,18 @@ fn fullscreen_position(i: u32) -> vec4<f32> {
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
+// The vertex stage of the full-screen passes (smoothing, surface, composite).
+struct FullscreenOut {
+    @builtin(position) clip: vec4<f32>,
+};
+
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> FullscreenOut {
+    var out: FullscreenOut;
+    out.clip = fullscreen_position(i);
+    return out;
+}
+
 // Eye-space position of the point at linear depth `d` seen through pixel
 // position `q` (in pixels of a buffer with `viewport` = w, h, 1/w, 1/h).
 fn eye_position_in(q: vec2<f32>, d: f32, viewport: vec4<f32>) -> vec3<f32> {

@@ -15,17 +15,6 @@
 
 @group(1) @binding(0) var depth_in: texture_2d<f32>;
 
-struct FullscreenOut {
-    @builtin(position) clip: vec4<f32>,
-};
-
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) i: u32) -> FullscreenOut {
-    var out: FullscreenOut;
-    out.clip = fullscreen_position(i);
-    return out;
-}
-
 const MAX_TAPS: i32 = 16;
 
 fn z_at(q: vec2<i32>) -> f32 {

@@ -11,17 +11,6 @@
 @group(2) @binding(2) var scene_colour: texture_2d<f32>;
 @group(2) @binding(3) var linear_sampler: sampler;
 
-struct FullscreenOut {
-    @builtin(position) clip: vec4<f32>,
-};
-
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) i: u32) -> FullscreenOut {
-    var out: FullscreenOut;
-    out.clip = fullscreen_position(i);
-    return out;
-}
-
 // Linear depth from the smoothed inverse depth (0: no water).
 fn depth_at(q: vec2<i32>) -> f32 {
     let size = vec2<i32>(g.water_viewport.xy);
