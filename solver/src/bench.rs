@@ -178,10 +178,10 @@ fn machine() -> String {
         (Some(name), _, _) => name,
         _ => "CPU unknown (no /proc/cpuinfo)".to_string(),
     };
-    let lanes = if crate::neighbours::NeighbourLists::default().wide() {
-        "sixteen AVX-512 lanes"
-    } else {
-        "four SSE2 lanes (WCSPH_LANES=4, or no AVX-512F)"
+    let lanes = match crate::lanes::Width::get().lanes() {
+        16 => "sixteen AVX-512 lanes",
+        4 => "four SSE2 lanes (WCSPH_LANES=4, or no AVX-512F)",
+        _ => "one lane (WCSPH_LANES=1)",
     };
     format!(
         "machine: {cpu}, {} logical CPUs; {lanes}",

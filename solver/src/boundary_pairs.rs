@@ -1,15 +1,17 @@
-//! The pressure pass's fluid-boundary terms of one particle: Akinci 2012's
-//! boundary pressure force (eq. 10), the boundary viscosity (eq. 9 against the
-//! samples), the damping of the extrapolated pressure along the wall normals, and
-//! the reaction of each term summed per boundary object (Newton's third law, for
-//! the coupling). One neighbour at a time here; sixteen at a time in
-//! `boundary_pairs_avx512.rs` where the CPU has AVX-512F.
+//! The pressure pass's fluid-boundary terms of one particle, written once for
+//! every lane width ([`crate::lanes`]): Akinci 2012's boundary pressure force
+//! (eq. 10), the boundary viscosity (eq. 9 against the samples,
+//! [`crate::effects::viscosity::boundary_laplacian_factor`]), the damping of
+//! the extrapolated pressure along the wall normals, and the reaction of each
+//! term summed per boundary object (Newton's third law, for the coupling).
 
 use glam::{DVec3, Vec3};
 
 use crate::boundary::BoundarySet;
+use crate::effects::viscosity::boundary_laplacian_factor;
 use crate::fluid_pairs::BATCH;
 use crate::kernel::Kernel;
+use crate::lanes::{Real, V3};
 use crate::neighbours::Hits;
 
 /// What the boundary terms read besides the particle.
@@ -29,8 +31,6 @@ pub struct BoundaryInputs<'a> {
     pub damping: f32,
     /// eps of the damping's denominator, m^2.
     pub eps_d: f32,
-    /// Sixteen samples at a time (AVX-512F); only where the CPU has it.
-    pub wide: bool,
 }
 
 /// The particle the terms act on.
@@ -44,32 +44,42 @@ pub struct Particle {
     pub v_mean: Vec3,
 }
 
-/// Returns the particle's acceleration from its boundary neighbours `hits` and
-/// adds each term's reaction to `reaction[object]` (force, and its moment about
-/// the origin). `indices` and `objects` are scratch for the sixteen-lane path.
+/// Akinci et al. 2012, eq. 10, as the factor s of x_ib (grad W_ib = g x_ib):
+/// the acceleration psi_b (p_i / rho_i^2 + p_b / rho0^2) grad W_ib = s x_ib that
+/// the sample takes off the particle, with `dp_ib` the bracket (p_b = 0 when
+/// the sample mirrors the particle's pressure).
 #[inline(always)]
-pub fn boundary_acceleration<const VISCOSITY: bool>(
-    f: &BoundaryInputs<'_>,
-    p: &Particle,
-    hits: Hits<'_>,
-    reaction: &mut [[DVec3; 2]],
-    indices: &mut [u32; BATCH],
-    objects: &mut [u32; BATCH],
-) -> Vec3 {
-    #[cfg(target_arch = "x86_64")]
-    if f.wide {
-        return wide::<VISCOSITY>(f, p, hits, reaction, indices, objects);
-    }
-    let _ = (indices, objects);
-    let mut acc = Vec3::ZERO;
-    hits.each(|kb| acc -= term::<VISCOSITY>(f, p, kb as usize, reaction));
-    acc
+pub fn akinci_pressure_factor<L: Real>(psi: L, dp_ib: L, g: L) -> L {
+    g * (psi * dp_ib)
 }
 
-/// Decodes the hits in batches and sums them sixteen at a time.
-#[cfg(target_arch = "x86_64")]
+/// The normal damping of a particle near a wall, as the factor t of the
+/// sample's normal n: t n = n (n . grad W_ib) psi_b (u . n)(n . x_ib) / (r^2 + eps)
+/// with u the particle's velocity relative to the fluid's Shepard mean around
+/// it, and n . grad W_ib = g n . x_ib. Zero in a rigid motion and small in a
+/// flow smooth at the wall's scale (a wave still loses 10-16 % at 8 spacings'
+/// depth): a pure damping of the particle's motion along the normal, times
+/// the damping's viscosity / rho_i (left to the caller).
 #[inline(always)]
-fn wide<const VISCOSITY: bool>(
+pub fn normal_damping_factor<L: Real>(
+    n: V3<L>,
+    u: V3<L>,
+    x_ib: V3<L>,
+    psi: L,
+    r2: L,
+    eps_d: L,
+    g: L,
+) -> L {
+    let n_x = n.dot(x_ib);
+    n_x * n_x * (g * psi) * n.dot(u) * (r2 + eps_d).recip()
+}
+
+/// Returns the particle's acceleration from its boundary neighbours `hits`, `L`
+/// samples at a time, and adds each term's reaction to `reaction[object]`
+/// (force, and its moment about the origin). `indices` and `objects` are
+/// scratch.
+#[inline(always)]
+pub fn boundary_acceleration<L: Real, const VISCOSITY: bool>(
     f: &BoundaryInputs<'_>,
     p: &Particle,
     hits: Hits<'_>,
@@ -77,17 +87,14 @@ fn wide<const VISCOSITY: bool>(
     indices: &mut [u32; BATCH],
     objects: &mut [u32; BATCH],
 ) -> Vec3 {
-    use crate::boundary_pairs_avx512::sums16;
     let object = &f.b.object;
     let mut acc = Vec3::ZERO;
     let mut n = 0;
-    hits.words(|c, mut w| {
-        // Room for the 56 candidates of a stretch: sum the full sixteens first.
+    for (c, mut w) in hits.stretches() {
+        // Room for the 56 candidates of a stretch: sum the whole groups first.
         if n > BATCH - 56 {
-            let full = n / 16 * 16;
-            // SAFETY: `wide` is set only where the CPU has AVX-512F.
-            acc +=
-                unsafe { sums16::<VISCOSITY>(f, p, &indices[..full], &objects[..full], reaction) };
+            let full = n / L::WIDTH * L::WIDTH;
+            acc += sums::<L, VISCOSITY>(f, p, &indices[..full], &objects[..full], reaction);
             indices.copy_within(full..n, 0);
             objects.copy_within(full..n, 0);
             n -= full;
@@ -99,55 +106,135 @@ fn wide<const VISCOSITY: bool>(
             n += 1;
             w &= w - 1;
         }
-    });
+    }
     if n > 0 {
-        // SAFETY: as above.
-        acc += unsafe { sums16::<VISCOSITY>(f, p, &indices[..n], &objects[..n], reaction) };
+        acc += sums::<L, VISCOSITY>(f, p, &indices[..n], &objects[..n], reaction);
     }
     acc
 }
 
-/// The acceleration a_ib of one pair (subtracted from the particle's), its
-/// reaction m a_ib added to the sample's object.
+/// The reaction lanes of one object: force and moment about the origin.
+struct Reaction<L> {
+    object: u32,
+    force: V3<L>,
+    moment: V3<L>,
+    any: bool,
+}
+
+impl<L: Real> Reaction<L> {
+    /// Adds the summed lanes to the object's reaction and clears them.
+    #[inline(always)]
+    fn flush(&mut self, reaction: &mut [[DVec3; 2]]) {
+        if !self.any {
+            return;
+        }
+        let e = &mut reaction[self.object as usize];
+        e[0] += self.force.sum().as_dvec3();
+        e[1] += self.moment.sum().as_dvec3();
+        (self.force, self.moment, self.any) = (V3::zero(), V3::zero(), false);
+    }
+}
+
+/// The acceleration from the samples `kb` (of objects `objects`); their
+/// reactions added to `reaction`, summed in the lanes while the samples belong
+/// to one object.
 #[inline(always)]
-fn term<const VISCOSITY: bool>(
+fn sums<L: Real, const VISCOSITY: bool>(
     f: &BoundaryInputs<'_>,
     p: &Particle,
-    kb: usize,
+    kb: &[u32],
+    objects: &[u32],
     reaction: &mut [[DVec3; 2]],
 ) -> Vec3 {
     let b = f.b;
-    let x_ib = p.x - b.x[kb];
-    let r2 = x_ib.length_squared();
-    let grad = f.kernel.grad_w(x_ib, r2.sqrt());
-    // Akinci 2012, eq. 10, with the sample's extrapolated pressure where there is one.
-    let dp_ib = if f.dp.is_empty() {
-        p.dp
-    } else {
-        p.dp + f.dp[kb]
+    let n = b.x.len();
+    assert!(
+        b.psi.len() == n
+            && b.n.len() == n
+            && (f.dp.is_empty() || f.dp.len() == n)
+            && b.v.len() + b.n_static == n
+            && objects.len() == kb.len()
+            && L::WIDTH <= 16,
+        "one value of every field per sample"
+    );
+    let xi = V3::<L>::splat(p.x);
+    let vi = V3::<L>::splat(p.v);
+    let u = V3::<L>::splat(p.v - p.v_mean);
+    let dp_i = L::splat(p.dp);
+    let viscous = VISCOSITY && f.viscosity != 0.0;
+    let damped = f.damping > 0.0;
+    let (visc, damp) = (L::splat(f.viscosity / p.rho), L::splat(f.damping / p.rho));
+    let (eps_h2, eps_d, m) = (L::splat(f.eps_h2), L::splat(f.eps_d), L::splat(f.mass));
+    let mut acc = V3::<L>::zero();
+    let mut r = Reaction::<L> {
+        object: objects.first().copied().unwrap_or(0),
+        force: V3::zero(),
+        moment: V3::zero(),
+        any: false,
     };
-    let mut a_ib = grad * (b.psi[kb] * dp_ib);
-    if VISCOSITY && f.viscosity != 0.0 {
-        // Relative to the sample's velocity (zero for static walls).
-        let v_ib = p.v - b.velocity(kb);
-        // Free-slip boundaries take no tangential drag.
-        let psi = b.psi[kb] * b.viscous_weight(kb);
-        let t = grad * (psi * v_ib.dot(x_ib) / (r2 + f.eps_h2));
-        a_ib -= t * (f.viscosity / p.rho);
+    for (chunk, obj) in kb.chunks(L::WIDTH).zip(objects.chunks(L::WIDTH)) {
+        let (k, valid) = L::indices(chunk, n);
+        let x_b = L::gather3(&b.x, k);
+        let x_ib = xi - x_b;
+        let r2 = x_ib.length_squared();
+        // grad W_ib = g x_ib; 0 in the lanes past the samples.
+        let g = f.kernel.grad_factor(r2).and(valid);
+        let psi = L::gather(&b.psi, k);
+        let dp_ib = if f.dp.is_empty() {
+            dp_i
+        } else {
+            dp_i + L::gather(f.dp, k)
+        };
+        // a_ib = s x_ib - t n.
+        let mut s = akinci_pressure_factor(psi, dp_ib, g);
+        if viscous {
+            // Relative to the sample's velocity: only the samples from n_static on
+            // (moving walls and bodies) move.
+            let v_ib = vi - L::gather3_from(&b.v, k, b.n_static as u32);
+            // Free-slip boundaries take no tangential drag.
+            let psi_v = if b.free_slip.is_empty() {
+                psi
+            } else {
+                psi * L::from_fn(|t| obj.get(t).map_or(0.0, |&o| b.viscous_weight_of(o as u16)))
+            };
+            s = s - boundary_laplacian_factor(psi_v, v_ib, x_ib, r2, eps_h2, g) * visc;
+        }
+        let mut a_ib = x_ib.scale(s);
+        if damped {
+            let normal = L::gather3(&b.n, k);
+            let t = normal_damping_factor(normal, u, x_ib, psi, r2, eps_d, g) * damp;
+            a_ib = a_ib - normal.scale(t);
+        }
+        acc = acc - a_ib;
+        let force = a_ib.scale(m);
+        // Moment about the origin: x_b x f_b.
+        let moment = x_b.cross(force);
+        let o0 = obj[0];
+        if obj.iter().all(|&o| o == o0) {
+            // One object in the whole group: summed in the lanes.
+            if o0 != r.object {
+                r.flush(reaction);
+                r.object = o0;
+            }
+            r.force = r.force + force;
+            r.moment = r.moment + moment;
+            r.any = true;
+        } else {
+            // Several objects: lane by lane.
+            let mut v = [[0f32; 16]; 6];
+            for (out, l) in v
+                .iter_mut()
+                .zip([force.x, force.y, force.z, moment.x, moment.y, moment.z])
+            {
+                l.store(out);
+            }
+            for (lane, &id) in obj.iter().enumerate() {
+                let e = &mut reaction[id as usize];
+                e[0] += DVec3::new(v[0][lane] as f64, v[1][lane] as f64, v[2][lane] as f64);
+                e[1] += DVec3::new(v[3][lane] as f64, v[4][lane] as f64, v[5][lane] as f64);
+            }
+        }
     }
-    if f.damping > 0.0 {
-        // The normal parts only, of i's velocity relative to the fluid around it
-        // (zero in a rigid motion, small in a flow smooth at the wall's scale; a
-        // wave still loses 10-16 % at 8 spacings' depth) and of x_ib: a pure
-        // damping of i's motion along the normal.
-        let n = b.n[kb];
-        let vx = (p.v - p.v_mean).dot(n) * n.dot(x_ib);
-        let t = n * (n.dot(grad) * b.psi[kb] * vx / (r2 + f.eps_d));
-        a_ib -= t * (f.damping / p.rho);
-    }
-    let f_b = (a_ib * f.mass).as_dvec3();
-    let r = &mut reaction[b.object[kb] as usize];
-    r[0] += f_b;
-    r[1] += b.x[kb].as_dvec3().cross(f_b);
-    a_ib
+    r.flush(reaction);
+    acc.sum()
 }

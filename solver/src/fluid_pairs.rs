@@ -1,10 +1,14 @@
-//! The fluid-fluid sums of the pressure pass (eq. 7, with the Laplacian viscosity
-//! of eq. 9 fused in), four neighbours at a time in SSE lanes on x86_64; the
-//! rest, and other targets, one at a time with the same formulas.
+//! The fluid-fluid sums of the pressure pass, written once for every lane
+//! width ([`crate::lanes`]): eq. 7's pressure acceleration, with the Laplacian
+//! viscosity of eq. 9 ([`crate::effects::viscosity::laplacian_factor`]) and
+//! the Shepard sums of the boundary damping fused into the same neighbour
+//! loop, which shares x_ij and grad W_ij among them.
 
 use glam::Vec3;
 
+use crate::effects::viscosity::laplacian_factor;
 use crate::kernel::Kernel;
+use crate::lanes::{Real, V3};
 use crate::neighbours::Hits;
 
 /// What particle i's fluid neighbours sum to.
@@ -32,33 +36,64 @@ pub struct PairInputs<'a> {
     pub kernel: &'a Kernel,
     /// eps h^2 of eq. 9's denominator.
     pub eps_h2: f32,
-    /// Sum sixteen neighbours at a time (AVX-512F, with gathers); only where
-    /// the CPU has it ([`crate::neighbours::NeighbourLists::wide`]).
-    pub wide: bool,
 }
 
-/// Neighbours decoded from the lists per batch of the four-lane sums.
+/// Eq. 7's pair term as the factor s of x_ij (grad W_ij = g x_ij):
+/// -m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij = s x_ij.
+#[inline(always)]
+pub fn pressure_factor<L: Real>(m: L, dp_i: L, dp_j: L, g: L) -> L {
+    L::splat(0.0) - g * (m * (dp_i + dp_j))
+}
+
+/// Neighbours decoded from the lists per batch of the lanes.
 pub const BATCH: usize = 128;
 
-/// The sums over `neighbours` of particle `i` (itself not among them);
-/// `batch` is scratch (kept by the caller across particles: zeroing it per
-/// particle cost more than the decoding).
+/// The sums in lanes, added up at the end.
+struct Lanes<L> {
+    acc: V3<L>,
+    lap: V3<L>,
+    sw: L,
+    sv: V3<L>,
+}
+
+/// The sums over `neighbours` of particle `i` (itself not among them), `L`
+/// neighbours at a time; `batch` is scratch (kept by the caller across
+/// particles: zeroing it per particle cost more than the decoding).
 #[inline(always)]
-pub fn pair_sums<const VISCOSITY: bool>(
+pub fn pair_sums<L: Real, const VISCOSITY: bool>(
     f: &PairInputs<'_>,
     i: usize,
     neighbours: Hits<'_>,
     shepard: bool,
     batch: &mut [u32; BATCH],
 ) -> PairSums {
-    let mut out = PairSums::default();
+    if shepard {
+        sums::<L, VISCOSITY, true>(f, i, neighbours, batch)
+    } else {
+        sums::<L, VISCOSITY, false>(f, i, neighbours, batch)
+    }
+}
+
+#[inline(always)]
+fn sums<L: Real, const VISCOSITY: bool, const SHEPARD: bool>(
+    f: &PairInputs<'_>,
+    i: usize,
+    neighbours: Hits<'_>,
+    batch: &mut [u32; BATCH],
+) -> PairSums {
+    let mut s = Lanes {
+        acc: V3::zero(),
+        lap: V3::zero(),
+        sw: L::splat(0.0),
+        sv: V3::zero(),
+    };
     // The lists hand out indices by stretches of candidates; the lanes take them in batches.
     let mut n = 0;
-    neighbours.words(|c, mut w| {
-        // Room for the 56 candidates of a stretch: sum the full fours first.
+    for (c, mut w) in neighbours.stretches() {
+        // Room for the 56 candidates of a stretch: sum the whole groups first.
         if n > BATCH - 56 {
-            let full = n / 4 * 4;
-            sums_of::<VISCOSITY>(f, i, &batch[..full], shepard, &mut out);
+            let full = n / L::WIDTH * L::WIDTH;
+            add_sums::<L, VISCOSITY, SHEPARD>(f, i, &batch[..full], &mut s);
             batch.copy_within(full..n, 0);
             n -= full;
         }
@@ -67,162 +102,51 @@ pub fn pair_sums<const VISCOSITY: bool>(
             n += 1;
             w &= w - 1;
         }
-    });
-    sums_of::<VISCOSITY>(f, i, &batch[..n], shepard, &mut out);
-    out
+    }
+    add_sums::<L, VISCOSITY, SHEPARD>(f, i, &batch[..n], &mut s);
+    PairSums {
+        acc: s.acc.sum(),
+        lap: if VISCOSITY { s.lap.sum() } else { Vec3::ZERO },
+        sw: if SHEPARD { s.sw.sum() } else { 0.0 },
+        sv: if SHEPARD { s.sv.sum() } else { Vec3::ZERO },
+    }
 }
 
-/// Adds the sums over `neighbours` to `out`.
+/// Adds the terms of `neighbours` to the lanes, `L::WIDTH` at a time (the last
+/// group masked).
 #[inline(always)]
-fn sums_of<const VISCOSITY: bool>(
+fn add_sums<L: Real, const VISCOSITY: bool, const SHEPARD: bool>(
     f: &PairInputs<'_>,
     i: usize,
     neighbours: &[u32],
-    shepard: bool,
-    out: &mut PairSums,
+    s: &mut Lanes<L>,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if f.wide {
-        // SAFETY: `wide` is set only where the CPU has AVX-512F.
-        unsafe {
-            if shepard {
-                crate::fluid_pairs_avx512::sums16::<VISCOSITY, true>(f, i, neighbours, out);
-            } else {
-                crate::fluid_pairs_avx512::sums16::<VISCOSITY, false>(f, i, neighbours, out);
-            }
-        }
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    let rest = {
-        let split = neighbours.len() / 4 * 4;
-        if shepard {
-            sums4::<VISCOSITY, true>(f, i, &neighbours[..split], out);
-        } else {
-            sums4::<VISCOSITY, false>(f, i, &neighbours[..split], out);
-        }
-        &neighbours[split..]
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let rest = neighbours;
-    let (xi, vi, dpi, m) = (f.x[i], f.v[i], f.dp[i], f.mass);
-    for &j in rest {
-        let j = j as usize;
-        let x_ij = xi - f.x[j];
+    let n = f.x.len();
+    assert!(
+        f.v.len() == n && f.rho.len() == n && f.dp.len() == n,
+        "one value of every field per particle"
+    );
+    let (xi, vi) = (V3::<L>::splat(f.x[i]), V3::<L>::splat(f.v[i]));
+    let (m, dp_i, eps_h2) = (L::splat(f.mass), L::splat(f.dp[i]), L::splat(f.eps_h2));
+    for chunk in neighbours.chunks(L::WIDTH) {
+        let (j, valid) = L::indices(chunk, n);
+        let x_ij = xi - L::gather3(f.x, j);
         let r2 = x_ij.length_squared();
-        let r = r2.sqrt();
-        let grad = f.kernel.grad_w(x_ij, r);
-        out.acc -= grad * (m * (dpi + f.dp[j]));
-        if shepard {
-            let w = f.kernel.w(r) / f.rho[j];
-            out.sw += w;
-            out.sv += f.v[j] * w;
-        }
-        if VISCOSITY {
-            out.lap += grad * (m * (vi - f.v[j]).dot(x_ij) / (f.rho[j] * (r2 + f.eps_h2)));
-        }
-    }
-}
-
-/// Four lanes of an expression in `t`, lane t for t = 0..4.
-#[cfg(target_arch = "x86_64")]
-macro_rules! lanes {
-    (|$t:ident| $e:expr) => {{
-        let lane = |$t: usize| $e;
-        std::arch::x86_64::_mm_set_ps(lane(3), lane(2), lane(1), lane(0))
-    }};
-}
-
-/// The sums over `neighbours` (a multiple of four), four at a time.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn sums4<const VISCOSITY: bool, const SHEPARD: bool>(
-    f: &PairInputs<'_>,
-    i: usize,
-    neighbours: &[u32],
-    out: &mut PairSums,
-) {
-    use std::arch::x86_64::*;
-    if neighbours.is_empty() {
-        return;
-    }
-    let (xi, vi) = (f.x[i], f.v[i]);
-    // SAFETY: SSE and SSE2 intrinsics on values only; every field is read
-    // through a bounds-checked index.
-    unsafe {
-        let set1 = |a: f32| _mm_set1_ps(a);
-        let (xix, xiy, xiz) = (set1(xi.x), set1(xi.y), set1(xi.z));
-        let (vix, viy, viz) = (set1(vi.x), set1(vi.y), set1(vi.z));
-        let m = set1(f.mass);
-        let dpi = set1(f.dp[i]);
-        let eps = set1(f.eps_h2);
-        let zero = _mm_setzero_ps();
-        let (mut ax, mut ay, mut az) = (zero, zero, zero);
-        let (mut lx, mut ly, mut lz) = (zero, zero, zero);
-        let (mut sw, mut svx, mut svy, mut svz) = (zero, zero, zero, zero);
-        for c in neighbours.chunks_exact(4) {
-            let j = [c[0] as usize, c[1] as usize, c[2] as usize, c[3] as usize];
-            let xj = [f.x[j[0]], f.x[j[1]], f.x[j[2]], f.x[j[3]]];
-            // x_ij = x_i - x_j
-            let dx = _mm_sub_ps(xix, lanes!(|t| xj[t].x));
-            let dy = _mm_sub_ps(xiy, lanes!(|t| xj[t].y));
-            let dz = _mm_sub_ps(xiz, lanes!(|t| xj[t].z));
-            let r2 = _mm_add_ps(
-                _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
-                _mm_mul_ps(dz, dz),
-            );
-            // grad W_ij = x_ij * g
-            let g = f.kernel.grad_factor_sq4(r2);
-            let dpj = lanes!(|t| f.dp[j[t]]);
-            let s = _mm_mul_ps(g, _mm_mul_ps(m, _mm_add_ps(dpi, dpj)));
-            ax = _mm_sub_ps(ax, _mm_mul_ps(dx, s));
-            ay = _mm_sub_ps(ay, _mm_mul_ps(dy, s));
-            az = _mm_sub_ps(az, _mm_mul_ps(dz, s));
-            if VISCOSITY || SHEPARD {
-                let vj = [f.v[j[0]], f.v[j[1]], f.v[j[2]], f.v[j[3]]];
-                let (vjx, vjy, vjz) = (
-                    lanes!(|t| vj[t].x),
-                    lanes!(|t| vj[t].y),
-                    lanes!(|t| vj[t].z),
-                );
-                let rho_j = lanes!(|t| f.rho[j[t]]);
-                if SHEPARD {
-                    let w = _mm_div_ps(f.kernel.w_sq4(r2), rho_j);
-                    sw = _mm_add_ps(sw, w);
-                    svx = _mm_add_ps(svx, _mm_mul_ps(vjx, w));
-                    svy = _mm_add_ps(svy, _mm_mul_ps(vjy, w));
-                    svz = _mm_add_ps(svz, _mm_mul_ps(vjz, w));
-                }
-                if VISCOSITY {
-                    let dot = _mm_add_ps(
-                        _mm_add_ps(
-                            _mm_mul_ps(_mm_sub_ps(vix, vjx), dx),
-                            _mm_mul_ps(_mm_sub_ps(viy, vjy), dy),
-                        ),
-                        _mm_mul_ps(_mm_sub_ps(viz, vjz), dz),
-                    );
-                    let t = _mm_div_ps(
-                        _mm_mul_ps(_mm_mul_ps(g, m), dot),
-                        _mm_mul_ps(rho_j, _mm_add_ps(r2, eps)),
-                    );
-                    lx = _mm_add_ps(lx, _mm_mul_ps(dx, t));
-                    ly = _mm_add_ps(ly, _mm_mul_ps(dy, t));
-                    lz = _mm_add_ps(lz, _mm_mul_ps(dz, t));
-                }
+        // grad W_ij = g x_ij; 0 in the lanes past the neighbours.
+        let g = f.kernel.grad_factor(r2).and(valid);
+        s.acc = x_ij.mul_add(pressure_factor(m, dp_i, L::gather(f.dp, j), g), s.acc);
+        if VISCOSITY || SHEPARD {
+            let v_j = L::gather3(f.v, j);
+            let rho_j = L::gather(f.rho, j);
+            if SHEPARD {
+                let w = (f.kernel.w_r2(r2) / rho_j).and(valid);
+                s.sw = s.sw + w;
+                s.sv = v_j.mul_add(w, s.sv);
             }
-        }
-        let sum = |v: __m128| {
-            let mut l = [0.0f32; 4];
-            _mm_storeu_ps(l.as_mut_ptr(), v);
-            (l[0] + l[1]) + (l[2] + l[3])
-        };
-        out.acc += Vec3::new(sum(ax), sum(ay), sum(az));
-        if VISCOSITY {
-            out.lap += Vec3::new(sum(lx), sum(ly), sum(lz));
-        }
-        if SHEPARD {
-            out.sw += sum(sw);
-            out.sv += Vec3::new(sum(svx), sum(svy), sum(svz));
+            if VISCOSITY {
+                let t = laplacian_factor(m, vi - v_j, x_ij, rho_j, r2, eps_h2, g);
+                s.lap = x_ij.mul_add(t, s.lap);
+            }
         }
     }
 }
@@ -252,7 +176,6 @@ mod tests {
             mass: f.mass,
             kernel: &sim.kernel,
             eps_h2: 0.01 * sim.kernel.support_radius2(),
-            wide: false,
         };
         assert_both_widths_match_loop(inputs, &sim.neighbours);
     }
@@ -302,34 +225,35 @@ mod tests {
             mass: 0.01,
             kernel: &kernel,
             eps_h2: 0.01 * h * h,
-            wide: false,
         };
         assert_both_widths_match_loop(inputs, &lists);
     }
 
-    /// [`assert_lanes_match_loop`] with four lanes, then with sixteen where the
-    /// CPU has AVX-512F.
+    /// [`assert_lanes_match_loop`] with every width this CPU runs, and with
+    /// sixteen portable lanes (the generic code's masking at that width).
     fn assert_both_widths_match_loop(inputs: PairInputs<'_>, lists: &NeighbourLists) {
-        assert_lanes_match_loop(&inputs, lists);
-        if crate::search_avx512::lanes_for_test("the sixteen-lane sums") {
-            assert_lanes_match_loop(
-                &PairInputs {
-                    wide: true,
-                    ..inputs
-                },
-                lists,
-            );
+        struct Check<'a>(&'a PairInputs<'a>, &'a NeighbourLists);
+        impl crate::lanes::PerLanes for Check<'_> {
+            type Output = ();
+            fn run<L: Real>(self) {
+                assert_lanes_match_loop::<L>(self.0, self.1)
+            }
         }
+        assert_lanes_match_loop::<crate::lanes::Portable<16>>(&inputs, lists);
+        for w in crate::lanes::Width::available() {
+            w.dispatch(Check(&inputs, lists));
+        }
+        crate::lanes::sixteen_for_test("the sixteen-lane sums");
     }
 
     /// Every particle's sums by `pair_sums` against a scalar loop over its listed
     /// neighbours, within single-precision rounding (1e-5 of the largest sum).
-    fn assert_lanes_match_loop(f: &PairInputs<'_>, lists: &NeighbourLists) {
+    fn assert_lanes_match_loop<L: Real>(f: &PairInputs<'_>, lists: &NeighbourLists) {
         let (mut worst, mut scale) = ([0.0f32; 4], [0.0f32; 4]);
         let kernel = f.kernel;
         for i in 0..f.x.len() {
             let nb: Vec<u32> = lists.fluid(i).to_vec();
-            let got = pair_sums::<true>(f, i, lists.fluid(i), true, &mut [0; BATCH]);
+            let got = pair_sums::<L, true>(f, i, lists.fluid(i), true, &mut [0; BATCH]);
             let mut want = PairSums::default();
             for &j in &nb {
                 let j = j as usize;

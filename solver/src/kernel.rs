@@ -4,6 +4,8 @@ use common::scene::KernelKind;
 use glam::Vec3;
 use std::f32::consts::PI;
 
+use crate::lanes::Real;
+
 /// A kernel with its support radius baked in.
 #[derive(Debug, Clone, Copy)]
 pub struct Kernel {
@@ -37,200 +39,67 @@ impl Kernel {
         self.kind
     }
 
-    /// W(r) for a distance r.
+    /// W at squared distances r2, in lanes (the one place the kernels are
+    /// written): branch-free, with q = r / h clamped to the support, so a lane
+    /// at or beyond the support radius gives 0 and a lane at 0 gives W(0).
+    /// - cubic spline (Monaghan 1992): sigma (2 (1 - q)^3 - 8 (1/2 - q)_+^3),
+    ///   which is 6 (q^3 - q^2) + 1 on [0, 1/2] and 2 (1 - q)^3 on [1/2, 1];
+    /// - Wendland C2: sigma (1 - q)^4 (1 + 4 q).
+    #[inline(always)]
+    pub fn w_r2<L: Real>(&self, r2: L) -> L {
+        let q = r2.sqrt() * L::splat(self.inv_h);
+        let zero = L::splat(0.0);
+        let t = (L::splat(1.0) - q).max(zero);
+        let t2 = t * t;
+        let w = match self.kind {
+            KernelKind::CubicSpline => {
+                let u = (L::splat(0.5) - q).max(zero);
+                L::splat(2.0) * (t2 * t) - L::splat(8.0) * (u * u * u)
+            }
+            KernelKind::WendlandC2 => t2 * t2 * q.mul_add(L::splat(4.0), L::splat(1.0)),
+        };
+        w * L::splat(self.sigma)
+    }
+
+    /// (dW/dr) / r at squared distances r2, in lanes: the factor g of x_ij in
+    /// grad W_ij = g x_ij; 0 at and beyond the support radius, and 0 for
+    /// coincident points (r below 1e-12 h).
+    /// - cubic spline: dW/dr = sigma / h (24 (1/2 - q)_+^2 - 6 (1 - q)^2);
+    /// - Wendland C2: dW/dr = -20 sigma / h q (1 - q)^3.
+    #[inline(always)]
+    pub fn grad_factor<L: Real>(&self, r2: L) -> L {
+        let tiny = 1e-12 * self.support_radius;
+        let (r, inv_r) = r2.sqrt_and_inverse(tiny);
+        let q = r * L::splat(self.inv_h);
+        let zero = L::splat(0.0);
+        let t = (L::splat(1.0) - q).max(zero);
+        let dw = match self.kind {
+            KernelKind::CubicSpline => {
+                let u = (L::splat(0.5) - q).max(zero);
+                L::splat(24.0) * (u * u) - L::splat(6.0) * (t * t)
+            }
+            KernelKind::WendlandC2 => L::splat(-20.0) * q * (t * t * t),
+        };
+        (dw * L::splat(self.sigma * self.inv_h) * inv_r).and(r.gt(L::splat(tiny)))
+    }
+
+    /// W(r) for a distance r (one lane of [`Kernel::w_r2`]).
     #[inline(always)]
     pub fn w(&self, r: f32) -> f32 {
-        let q = r * self.inv_h;
-        if q >= 1.0 {
-            return 0.0;
-        }
-        match self.kind {
-            // Branch-free: 6 (q^3 - q^2) + 1 on [0, 1/2] and 2 (1 - q)^3 on [1/2, 1] are
-            // 2 (1 - q)^3 - 8 (1/2 - q)_+^3.
-            KernelKind::CubicSpline => {
-                let t = 1.0 - q;
-                let u = (0.5 - q).max(0.0);
-                self.sigma * (2.0 * t * t * t - 8.0 * u * u * u)
-            }
-            KernelKind::WendlandC2 => {
-                let t = 1.0 - q;
-                let t2 = t * t;
-                self.sigma * t2 * t2 * (1.0 + 4.0 * q)
-            }
-        }
+        self.w_r2(r * r)
     }
 
     /// dW/dr at r (negative inside the support).
     #[inline(always)]
     pub fn dw_dr(&self, r: f32) -> f32 {
-        let q = r * self.inv_h;
-        if q >= 1.0 {
-            return 0.0;
-        }
-        let s = self.sigma * self.inv_h;
-        match self.kind {
-            KernelKind::CubicSpline => {
-                let t = 1.0 - q;
-                let u = (0.5 - q).max(0.0);
-                s * (24.0 * u * u - 6.0 * t * t)
-            }
-            KernelKind::WendlandC2 => {
-                let t = 1.0 - q;
-                s * -20.0 * q * t * t * t
-            }
-        }
+        self.grad_factor(r * r) * r
     }
 
-    /// grad_i W(x_i - x_j) for x_ij = x_i - x_j at distance r = |x_ij| (r > 0).
+    /// grad_i W(x_i - x_j) for x_ij = x_i - x_j at distance r = |x_ij| (one lane
+    /// of [`Kernel::grad_factor`]).
     #[inline(always)]
     pub fn grad_w(&self, x_ij: Vec3, r: f32) -> Vec3 {
-        if r <= 1e-12 * self.support_radius {
-            return Vec3::ZERO;
-        }
-        x_ij * (self.dw_dr(r) / r)
-    }
-
-    /// W at four squared distances at once (SSE2, part of every x86_64 target):
-    /// the branch-free forms of [`Kernel::w`] with q clamped to the support, so a
-    /// lane at or beyond the support radius gives 0 and a lane at 0 gives W(0).
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    pub fn w_sq4(&self, d2: std::arch::x86_64::__m128) -> std::arch::x86_64::__m128 {
-        use std::arch::x86_64::*;
-        // SAFETY: SSE and SSE2 intrinsics on values only (no pointers).
-        unsafe {
-            let q = _mm_mul_ps(_mm_sqrt_ps(d2), _mm_set1_ps(self.inv_h));
-            let t = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(1.0), q), _mm_setzero_ps());
-            let t2 = _mm_mul_ps(t, t);
-            let w = match self.kind {
-                KernelKind::CubicSpline => {
-                    let u = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(0.5), q), _mm_setzero_ps());
-                    let u3 = _mm_mul_ps(_mm_mul_ps(u, u), u);
-                    _mm_sub_ps(
-                        _mm_mul_ps(_mm_set1_ps(2.0), _mm_mul_ps(t2, t)),
-                        _mm_mul_ps(_mm_set1_ps(8.0), u3),
-                    )
-                }
-                KernelKind::WendlandC2 => _mm_mul_ps(
-                    _mm_mul_ps(t2, t2),
-                    _mm_add_ps(_mm_set1_ps(1.0), _mm_mul_ps(_mm_set1_ps(4.0), q)),
-                ),
-            };
-            _mm_mul_ps(w, _mm_set1_ps(self.sigma))
-        }
-    }
-
-    /// r = sqrt(d2) and 1 / r at sixteen squared distances (AVX-512F), without
-    /// a square root and a division, which are not pipelined (one per 10-12
-    /// cycles each): the 14-bit reciprocal square root refined by one Newton step,
-    /// y (3/2 - d2 y^2 / 2), within a few float roundings of the exact values.
-    /// d2 is floored at (1e-12 h)^2 for the reciprocal, so d2 = 0 gives r = 0.
-    /// (For W alone, which needs r only, the square root measured as fast.)
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    fn r_and_inverse16(
-        &self,
-        d2: std::arch::x86_64::__m512,
-    ) -> (std::arch::x86_64::__m512, std::arch::x86_64::__m512) {
-        use std::arch::x86_64::*;
-        let set1 = |a: f32| _mm512_set1_ps(a);
-        let tiny = 1e-12 * self.support_radius;
-        let y0 = _mm512_rsqrt14_ps(_mm512_max_ps(d2, set1(tiny * tiny)));
-        let r0 = _mm512_mul_ps(d2, y0);
-        // 3/2 - d2 y0^2 / 2, with d2 y0 = r0.
-        let k = _mm512_fnmadd_ps(_mm512_mul_ps(r0, y0), set1(0.5), set1(1.5));
-        (_mm512_mul_ps(r0, k), _mm512_mul_ps(y0, k))
-    }
-
-    /// W at sixteen squared distances at once (AVX-512F), as [`Kernel::w_sq4`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    pub(crate) fn w_sq16(&self, d2: std::arch::x86_64::__m512) -> std::arch::x86_64::__m512 {
-        use std::arch::x86_64::*;
-        let set1 = |a: f32| _mm512_set1_ps(a);
-        let q = _mm512_mul_ps(_mm512_sqrt_ps(d2), set1(self.inv_h));
-        let t = _mm512_max_ps(_mm512_sub_ps(set1(1.0), q), _mm512_setzero_ps());
-        let t2 = _mm512_mul_ps(t, t);
-        let w = match self.kind {
-            KernelKind::CubicSpline => {
-                let u = _mm512_max_ps(_mm512_sub_ps(set1(0.5), q), _mm512_setzero_ps());
-                let u3 = _mm512_mul_ps(_mm512_mul_ps(u, u), u);
-                _mm512_sub_ps(
-                    _mm512_mul_ps(set1(2.0), _mm512_mul_ps(t2, t)),
-                    _mm512_mul_ps(set1(8.0), u3),
-                )
-            }
-            KernelKind::WendlandC2 => _mm512_mul_ps(
-                _mm512_mul_ps(t2, t2),
-                _mm512_add_ps(set1(1.0), _mm512_mul_ps(set1(4.0), q)),
-            ),
-        };
-        _mm512_mul_ps(w, set1(self.sigma))
-    }
-
-    /// dW/dr / r at sixteen squared distances at once (AVX-512F), as
-    /// [`Kernel::grad_factor_sq4`].
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    pub(crate) fn grad_factor_sq16(
-        &self,
-        d2: std::arch::x86_64::__m512,
-    ) -> std::arch::x86_64::__m512 {
-        use std::arch::x86_64::*;
-        let set1 = |a: f32| _mm512_set1_ps(a);
-        let tiny = 1e-12 * self.support_radius;
-        let (r, inv_r) = self.r_and_inverse16(d2);
-        let q = _mm512_mul_ps(r, set1(self.inv_h));
-        let t = _mm512_max_ps(_mm512_sub_ps(set1(1.0), q), _mm512_setzero_ps());
-        let dw = match self.kind {
-            KernelKind::CubicSpline => {
-                let u = _mm512_max_ps(_mm512_sub_ps(set1(0.5), q), _mm512_setzero_ps());
-                _mm512_sub_ps(
-                    _mm512_mul_ps(set1(24.0), _mm512_mul_ps(u, u)),
-                    _mm512_mul_ps(set1(6.0), _mm512_mul_ps(t, t)),
-                )
-            }
-            KernelKind::WendlandC2 => _mm512_mul_ps(
-                _mm512_mul_ps(set1(-20.0), q),
-                _mm512_mul_ps(_mm512_mul_ps(t, t), t),
-            ),
-        };
-        let f = _mm512_mul_ps(_mm512_mul_ps(dw, set1(self.sigma * self.inv_h)), inv_r);
-        _mm512_maskz_mov_ps(_mm512_cmp_ps_mask::<_CMP_GT_OQ>(r, set1(tiny)), f)
-    }
-
-    /// dW/dr / r at four squared distances at once, the factor of x_ij in
-    /// grad W_ij ([`Kernel::grad_w`]): 0 at and beyond the support radius, and 0 for
-    /// coincident points (as `grad_w`).
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    pub fn grad_factor_sq4(&self, d2: std::arch::x86_64::__m128) -> std::arch::x86_64::__m128 {
-        use std::arch::x86_64::*;
-        let tiny = 1e-12 * self.support_radius;
-        // SAFETY: SSE and SSE2 intrinsics on values only (no pointers).
-        unsafe {
-            let r = _mm_sqrt_ps(d2);
-            let q = _mm_mul_ps(r, _mm_set1_ps(self.inv_h));
-            let t = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(1.0), q), _mm_setzero_ps());
-            let dw = match self.kind {
-                KernelKind::CubicSpline => {
-                    let u = _mm_max_ps(_mm_sub_ps(_mm_set1_ps(0.5), q), _mm_setzero_ps());
-                    _mm_sub_ps(
-                        _mm_mul_ps(_mm_set1_ps(24.0), _mm_mul_ps(u, u)),
-                        _mm_mul_ps(_mm_set1_ps(6.0), _mm_mul_ps(t, t)),
-                    )
-                }
-                KernelKind::WendlandC2 => _mm_mul_ps(
-                    _mm_mul_ps(_mm_set1_ps(-20.0), q),
-                    _mm_mul_ps(_mm_mul_ps(t, t), t),
-                ),
-            };
-            let f = _mm_div_ps(_mm_mul_ps(dw, _mm_set1_ps(self.sigma * self.inv_h)), r);
-            _mm_and_ps(f, _mm_cmpgt_ps(r, _mm_set1_ps(tiny)))
-        }
+        x_ij * self.grad_factor(r * r)
     }
 
     /// Squared support radius, for neighbour tests.
@@ -263,96 +132,72 @@ mod tests {
         sum * d * d * d
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn four_lane_kernels_match_the_scalar_ones() {
-        use std::arch::x86_64::*;
-        let lanes = |v| {
-            let mut l = [0.0f32; 4];
-            // SAFETY: stores four floats into an array of four.
-            unsafe { _mm_storeu_ps(l.as_mut_ptr(), v) };
-            l
-        };
-        for kind in KINDS {
-            let h = 0.04;
-            let k = Kernel::new(kind, h);
-            // 0, inside both branches of the cubic, at and beyond the support.
-            for r in [
-                [0.0, 0.1, 0.3, 0.49],
-                [0.5, 0.7, 0.99, 1.0],
-                [1.2, 0.05, 0.6, 2.0],
-            ] {
-                let r = r.map(|q| q * h);
-                let d2 = r.map(|r| r * r);
-                // SAFETY: loads four floats from an array of four.
-                let v = unsafe { _mm_loadu_ps(d2.as_ptr()) };
-                let (w, f) = (lanes(k.w_sq4(v)), lanes(k.grad_factor_sq4(v)));
-                for t in 0..4 {
-                    let g = k.grad_w(Vec3::new(r[t], 0.0, 0.0), r[t]).x;
-                    let scale = k.w(0.0);
-                    assert!(
-                        (w[t] - k.w(r[t])).abs() <= 1e-6 * scale,
-                        "{kind:?} W at {}",
-                        r[t]
-                    );
-                    assert!(
-                        (f[t] * r[t] - g).abs() <= 1e-5 * k.dw_dr(0.5 * h).abs(),
-                        "{kind:?} grad at {}: {} against {g}",
-                        r[t],
-                        f[t] * r[t]
-                    );
-                }
-            }
-        }
-    }
-
-    /// The sixteen-lane forms (square root by a refined reciprocal estimate)
-    /// against the scalar ones, over the support and beyond it, at 0 (the
-    /// particle's own W(0)) and at the search's padding distance (1e30 m^2).
-    #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn sixteen_lane_kernels_match_the_scalar_ones() {
-        use std::arch::x86_64::*;
-        if !crate::search_avx512::lanes_for_test("the sixteen-lane kernels") {
-            return;
-        }
-        #[target_feature(enable = "avx512f")]
-        fn lanes(k: &Kernel, d2: &[f32; 16]) -> ([f32; 16], [f32; 16]) {
-            let (mut w, mut f) = ([0.0f32; 16], [0.0f32; 16]);
-            // SAFETY: 16 floats from and to arrays of 16.
-            unsafe {
-                let v = _mm512_loadu_ps(d2.as_ptr());
-                _mm512_storeu_ps(w.as_mut_ptr(), k.w_sq16(v));
-                _mm512_storeu_ps(f.as_mut_ptr(), k.grad_factor_sq16(v));
-            }
-            (w, f)
-        }
+    /// The kernels in lanes against the scalar ones, over the support and
+    /// beyond it, at 0 (the particle's own W(0)) and at the search's padding
+    /// distance (1e30 m^2).
+    fn lanes_match_the_scalar_kernels<L: Real>() {
         for kind in KINDS {
             let h = 0.04;
             let k = Kernel::new(kind, h);
             let mut r: Vec<f32> = (0..=300).map(|t| t as f32 / 250.0 * h).collect();
             r.extend([1e-9 * h, 1e-3 * h, 0.5 * h, h, 3e15]);
             r.resize(r.len().div_ceil(16) * 16, 0.0);
-            for chunk in r.chunks(16) {
-                let d2: [f32; 16] = std::array::from_fn(|t| chunk[t] * chunk[t]);
-                // SAFETY: this CPU has AVX-512F (checked above).
-                let (w, f) = unsafe { lanes(&k, &d2) };
-                for t in 0..16 {
-                    let (r, wr) = (chunk[t], k.w(chunk[t]));
+            let (mut w, mut f) = (vec![0.0; L::WIDTH], vec![0.0; L::WIDTH]);
+            for chunk in r.chunks(L::WIDTH) {
+                let d2: Vec<f32> = chunk.iter().map(|r| r * r).collect();
+                k.w_r2(L::load(&d2)).store(&mut w);
+                k.grad_factor(L::load(&d2)).store(&mut f);
+                for t in 0..L::WIDTH {
+                    let r = chunk[t];
+                    // The reference: cubic spline and Wendland written piecewise.
+                    let q = (r / h) as f64;
+                    let sigma = k.sigma as f64;
+                    let (wr, dwr) = match kind {
+                        KernelKind::CubicSpline if q <= 0.5 => {
+                            (6.0 * (q * q * q - q * q) + 1.0, 18.0 * q * q - 12.0 * q)
+                        }
+                        KernelKind::CubicSpline if q < 1.0 => {
+                            (2.0 * (1.0 - q).powi(3), -6.0 * (1.0 - q).powi(2))
+                        }
+                        KernelKind::WendlandC2 if q < 1.0 => (
+                            (1.0 - q).powi(4) * (1.0 + 4.0 * q),
+                            -20.0 * q * (1.0 - q).powi(3),
+                        ),
+                        _ => (0.0, 0.0),
+                    };
+                    let (wr, dwr) = (sigma * wr, sigma / h as f64 * dwr);
                     assert!(
-                        (w[t] - wr).abs() <= 1e-6 * k.w(0.0),
-                        "{kind:?} W at {r}: {} against {wr}",
+                        (w[t] as f64 - wr).abs() <= 1e-6 * k.w(0.0) as f64,
+                        "{kind:?} W at {r} in {} lanes: {} against {wr}",
+                        L::WIDTH,
                         w[t]
                     );
-                    let g = k.grad_w(Vec3::new(r, 0.0, 0.0), r).x;
+                    let g = if r > 1e-12 * h { dwr } else { 0.0 };
                     assert!(
-                        (f[t] * r - g).abs() <= 1e-5 * k.dw_dr(0.5 * h).abs(),
-                        "{kind:?} grad at {r}: {} against {g}",
+                        ((f[t] * r) as f64 - g).abs() <= 1e-5 * k.dw_dr(0.5 * h).abs() as f64,
+                        "{kind:?} grad at {r} in {} lanes: {} against {g}",
+                        L::WIDTH,
                         f[t] * r
                     );
                 }
             }
         }
+    }
+
+    #[test]
+    fn kernels_in_every_width_match_the_piecewise_formulas() {
+        struct Check;
+        impl crate::lanes::PerLanes for Check {
+            type Output = ();
+            fn run<L: Real>(self) {
+                lanes_match_the_scalar_kernels::<L>()
+            }
+        }
+        lanes_match_the_scalar_kernels::<crate::lanes::Portable<16>>();
+        for w in crate::lanes::Width::available() {
+            w.dispatch(Check);
+        }
+        crate::lanes::sixteen_for_test("the sixteen-lane kernels");
     }
 
     #[test]

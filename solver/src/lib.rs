@@ -8,23 +8,19 @@
 pub mod bench;
 pub mod boundary;
 pub mod boundary_pairs;
-#[cfg(target_arch = "x86_64")]
-mod boundary_pairs_avx512;
 pub mod checkpoint;
 pub mod continuity;
 pub mod coupling;
 pub mod effects;
 pub mod emitters;
 pub mod export;
-#[cfg(target_arch = "x86_64")]
-mod extrapolation_avx512;
+pub mod extrapolation;
 pub mod fluid;
 pub mod fluid_pairs;
-#[cfg(target_arch = "x86_64")]
-mod fluid_pairs_avx512;
 pub mod gauges;
 pub mod grid;
 pub mod kernel;
+pub mod lanes;
 pub mod neighbours;
 pub mod peak_rss;
 pub mod probes;

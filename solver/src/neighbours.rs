@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 use crate::grid::Grid;
 use crate::kernel::Kernel;
+use crate::lanes::Width;
 
 /// Particles per block of neighbour lists (and per parallel task of every pass).
 pub const BLOCK: usize = 512;
@@ -51,9 +52,9 @@ struct Block {
 #[derive(Debug, Default, Clone)]
 pub struct NeighbourLists {
     blocks: Vec<Block>,
-    /// Sixteen lanes (where the CPU has AVX-512F) or four; `None`: sixteen
-    /// unless `WCSPH_LANES=4` asks for four.
-    pub wide_lanes: Option<bool>,
+    /// The lanes of the search and of the passes that read the lists; `None`:
+    /// [`Width::get`], the widest the CPU has unless `WCSPH_LANES` asks for fewer.
+    pub lanes: Option<Width>,
 }
 
 /// The density summation, done while the lists are built (the distances are at
@@ -80,16 +81,10 @@ struct Sources<'a> {
 }
 
 impl NeighbourLists {
-    /// Whether the search tests sixteen candidates at a time (AVX-512F, found
-    /// at run time; see `search_avx512.rs`) rather than four (SSE2).
-    pub fn wide(&self) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        return self
-            .wide_lanes
-            .unwrap_or_else(crate::search_avx512::requested)
-            && crate::search_avx512::available();
-        #[cfg(not(target_arch = "x86_64"))]
-        false
+    /// The lanes the passes run with. The search tests sixteen candidates at a
+    /// time with sixteen lanes (`search_avx512.rs`), and four otherwise.
+    pub fn width(&self) -> Width {
+        self.lanes.unwrap_or_else(Width::get)
     }
 
     /// Rebuilds the lists for sorted fluid positions `x` (grid `fluid_grid` sorted on them)
@@ -116,7 +111,7 @@ impl NeighbourLists {
             moving,
             h2: support_radius * support_radius,
         };
-        let wide = self.wide();
+        let wide = self.width().is_sixteen();
         let nblocks = x.len().div_ceil(BLOCK);
         self.blocks.resize_with(nblocks, Block::default);
         self.blocks.truncate(nblocks);
@@ -257,6 +252,18 @@ impl<'a> Hits<'a> {
         false
     }
 
+    /// The stretches of [`Hits::words`] as an iterator (for loops whose body
+    /// must not be a closure: the lanes' code is compiled for the CPU's
+    /// features only where it is inlined into `lanes::Width::dispatch`).
+    #[inline(always)]
+    pub fn stretches(self) -> Stretches<'a> {
+        Stretches {
+            c: self.ranges.first().map_or(0, |r| r.0),
+            hits: self,
+            range: 0,
+        }
+    }
+
     /// Calls `f` with each neighbour, range by range in increasing order.
     #[inline(always)]
     pub fn each(self, mut f: impl FnMut(u32)) {
@@ -286,6 +293,38 @@ impl<'a> Hits<'a> {
         let mut v = Vec::new();
         self.each(|j| v.push(j));
         v
+    }
+}
+
+/// Iterator over the stretches of a particle's candidates: `(c, w)`, bit t of
+/// `w` set when `c + t` is a neighbour.
+pub struct Stretches<'a> {
+    hits: Hits<'a>,
+    /// The range being read, and the next candidate in it.
+    range: usize,
+    c: u32,
+}
+
+impl Iterator for Stretches<'_> {
+    type Item = (u32, u64);
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<(u32, u64)> {
+        let &(_, e) = self.hits.ranges.get(self.range)?;
+        let pos = self.hits.pos as usize;
+        let at = pos / 8;
+        let word = u64::from_le_bytes(self.hits.bytes[at..at + 8].try_into().unwrap());
+        let take = (e - self.c).min(56);
+        let out = (self.c, (word >> (pos % 8)) & ((1u64 << take) - 1));
+        self.c += take;
+        self.hits.pos += take;
+        if self.c >= e {
+            self.range += 1;
+            if let Some(r) = self.hits.ranges.get(self.range) {
+                self.c = r.0;
+            }
+        }
+        Some(out)
     }
 }
 
@@ -359,7 +398,7 @@ fn fill_block<const DENSITY: bool>(
             static CELLS: std::cell::RefCell<Cells> = Default::default();
         }
         return CELLS.with_borrow_mut(|cells| {
-            // SAFETY: `wide` is set only where the CPU has AVX-512F (`NeighbourLists::wide`).
+            // SAFETY: `wide` is set only where the CPU has AVX-512F (`Width::is_sixteen`).
             unsafe { fill_block_avx512::<DENSITY>(block, lo, src, density, cells) }
         });
     }
@@ -456,8 +495,8 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
                 // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
                 // which runs only where the CPU has AVX-512F.
                 unsafe {
-                    cells.fluid.fill(x, &fr[..nf], &[]);
-                    cells.boundary.fill(xb, &br[..nbr], psi.as_slice());
+                    cells.fluid.fill(x, &fr[..nf], None);
+                    cells.boundary.fill(xb, &br[..nbr], psi);
                 }
             }
         }
@@ -728,7 +767,7 @@ fn group<const DENSITY: bool, const SKIP: bool>(
         && let Some(kernel) = kernel
     {
         use std::arch::x86_64::*;
-        let w = kernel.w_sq4(_d2);
+        let w = kernel.w_r2(crate::lanes::F32x4(_d2)).0;
         // SAFETY: SSE intrinsics; the four weights are loaded from a checked slice of four.
         unsafe {
             let w = match weight {
@@ -879,16 +918,13 @@ mod tests {
     /// Both searches, where the CPU runs the sixteen-lane one.
     #[test]
     fn grid_search_agrees_with_brute_force() {
-        for wide in [false, true] {
-            let lists = NeighbourLists {
-                wide_lanes: Some(wide),
+        for w in Width::available() {
+            search_agrees_with_brute_force(NeighbourLists {
+                lanes: Some(w),
                 ..Default::default()
-            };
-            if !wide || crate::search_avx512::lanes_for_test("the sixteen-lane search") {
-                assert_eq!(lists.wide(), wide);
-                search_agrees_with_brute_force(lists);
-            }
+            });
         }
+        crate::lanes::sixteen_for_test("the sixteen-lane search");
     }
 
     fn search_agrees_with_brute_force(template: NeighbourLists) {

@@ -5,19 +5,19 @@
 //! wider, over each cell's candidates gathered once for all its particles
 //! ([`CellCandidates`]): about 14 sixteens per particle for the 27 cells around
 //! it, where the runs tested in place take 18 masked ones.
+//!
+//! Written per width rather than over `lanes::Real`: it turns comparison
+//! masks into the lists' bits and transposes points as it loads them, which
+//! the generic operations do not express; the formula it evaluates, W, is the
+//! generic kernel ([`Kernel::w_r2`]) in sixteen lanes.
 
 use std::arch::x86_64::*;
 
 use glam::Vec3;
 
 use crate::kernel::Kernel;
+use crate::lanes::{F32x16, first};
 use crate::neighbours::BitWriter;
-
-/// Lane mask of the first `n` (at most 16) lanes.
-#[inline(always)]
-pub(crate) fn first(n: usize) -> u16 {
-    if n >= 16 { u16::MAX } else { (1u16 << n) - 1 }
-}
 
 /// Up to 16 consecutive points as x, y and z lanes (lanes past `c.len()` are
 /// 0): three masked loads of the 3 n floats, and two two-source permutes per
@@ -55,8 +55,8 @@ fn load16(c: &[Vec3]) -> (__m512, __m512, __m512) {
 const FAR: f32 = 1e15;
 
 /// One cell's candidates for the sixteen-lane search: the concatenation of its
-/// runs as x, y, z arrays (and up to two per-point weights: the search's psi of
-/// boundary samples, the extrapolation's p / rho^2 and rho), padded to a
+/// runs as x, y, z arrays (and a weight per point: the psi of boundary
+/// samples), padded to a
 /// whole number of sixteens with points out of reach. The particles of a cell
 /// share their runs, so they are gathered once per cell; each particle then
 /// tests them with three plain loads per sixteen, and sixteens span the runs'
@@ -67,43 +67,21 @@ pub(crate) struct CellCandidates {
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
-    w: [Vec<f32>; 2],
+    w: Vec<f32>,
     /// Candidates before the padding.
     pub(crate) len: usize,
 }
 
 impl CellCandidates {
-    /// The x, y, z lanes and the weights of the sixteen candidates from `k`
-    /// (a multiple of 16 below `len`).
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    pub(crate) fn load(&self, k: usize) -> [__m512; 5] {
-        debug_assert!(k.is_multiple_of(16) && k < self.len);
-        // SAFETY: the arrays are padded to a multiple of 16 past `len`, so
-        // k + 16 <= their length (the weights' too, zeros where not filled).
-        unsafe {
-            [
-                _mm512_loadu_ps(self.x.as_ptr().add(k)),
-                _mm512_loadu_ps(self.y.as_ptr().add(k)),
-                _mm512_loadu_ps(self.z.as_ptr().add(k)),
-                _mm512_loadu_ps(self.w[0].as_ptr().add(k)),
-                _mm512_loadu_ps(self.w[1].as_ptr().add(k)),
-            ]
-        }
-    }
-}
-
-impl CellCandidates {
-    /// Gathers `points[s..e]` of each run (and `weights[t][s..e]`), sixteen
+    /// Gathers `points[s..e]` of each run (and `weight[s..e]`), sixteen
     /// points at a time through the transposing [`load16`].
     #[target_feature(enable = "avx512f")]
-    pub(crate) fn fill(&mut self, points: &[Vec3], runs: &[(u32, u32)], weights: &[&[f32]]) {
+    pub(crate) fn fill(&mut self, points: &[Vec3], runs: &[(u32, u32)], weight: Option<&[f32]>) {
         let len: usize = runs.iter().map(|&(s, e)| (e - s) as usize).sum();
         let padded = len.div_ceil(16) * 16;
         // Room for a whole sixteen written at the last run's last point (the
         // arrays only grow; what lies past `padded` is never read).
-        let [w0, w1] = &mut self.w;
-        for a in [&mut self.x, &mut self.y, &mut self.z, w0, w1] {
+        for a in [&mut self.x, &mut self.y, &mut self.z, &mut self.w] {
             if a.len() < padded + 16 {
                 a.resize(padded + 16, 0.0);
             }
@@ -123,17 +101,15 @@ impl CellCandidates {
                     _mm512_storeu_ps(self.z.as_mut_ptr().add(to), pz);
                 }
             }
-            for (to, from) in self.w.iter_mut().zip(weights) {
-                to[at..at + e - s].copy_from_slice(&from[s..e]);
+            if let Some(from) = weight {
+                self.w[at..at + e - s].copy_from_slice(&from[s..e]);
             }
             at += e - s;
         }
         for a in [&mut self.x, &mut self.y, &mut self.z] {
             a[len..padded].fill(FAR);
         }
-        for w in &mut self.w {
-            w[len..padded].fill(0.0);
-        }
+        self.w[len..padded].fill(0.0);
         self.len = len;
     }
 
@@ -194,10 +170,10 @@ pub(crate) fn collect_cell16<const DENSITY: bool>(
             && mask != 0
             && let Some(kernel) = kernel
         {
-            let mut w = kernel.w_sq16(d2);
+            let mut w = kernel.w_r2(F32x16(d2)).0;
             if weighted {
                 // SAFETY: as above.
-                w = _mm512_mul_ps(w, unsafe { _mm512_loadu_ps(c.w[0].as_ptr().add(k)) });
+                w = _mm512_mul_ps(w, unsafe { _mm512_loadu_ps(c.w.as_ptr().add(k)) });
             }
             *sum = _mm512_add_ps(*sum, w);
         }
@@ -214,49 +190,4 @@ pub(crate) fn collect_cell16<const DENSITY: bool>(
 #[inline]
 pub(crate) fn reduce16(v: __m512) -> f32 {
     _mm512_reduce_add_ps(v)
-}
-
-/// Whether this CPU has AVX-512F, which the 16-lane search needs.
-pub(crate) fn available() -> bool {
-    static HAS: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *HAS.get_or_init(|| std::arch::is_x86_feature_detected!("avx512f"))
-}
-
-/// For the tests of the sixteen lanes: whether they can run on this CPU.
-/// Without AVX-512F they are skipped, saying so, unless `WCSPH_REQUIRE_LANES=16`
-/// (CI sets it where the CPU has AVX-512F), which turns the skip into a failure,
-/// so that the sixteen-lane tests cannot pass without running.
-#[cfg(test)]
-pub(crate) fn lanes_for_test(what: &str) -> bool {
-    if available() {
-        return true;
-    }
-    assert_ne!(
-        std::env::var("WCSPH_REQUIRE_LANES").as_deref(),
-        Ok("16"),
-        "WCSPH_REQUIRE_LANES=16, but this CPU has no AVX-512F: {what} cannot run"
-    );
-    eprintln!("skipped: this CPU has no AVX-512F: {what} is not tested");
-    false
-}
-
-/// Whether the sixteen lanes are wanted: yes unless `WCSPH_LANES=4` asks for
-/// the four SSE2 lanes (a benchmarking switch; README, Benchmark). Any other
-/// value is reported once and means sixteen.
-pub(crate) fn requested() -> bool {
-    static ASKED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ASKED.get_or_init(|| match std::env::var("WCSPH_LANES") {
-        Err(_) => true,
-        Ok(v) => match v.trim() {
-            "16" => true,
-            "4" => false,
-            other => {
-                eprintln!(
-                    "warning: WCSPH_LANES={other:?} is neither 4 nor 16; using sixteen lanes \
-                     (set WCSPH_LANES=4 for the SSE2 path)"
-                );
-                true
-            }
-        },
-    })
 }

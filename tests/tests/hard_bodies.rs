@@ -146,6 +146,8 @@ struct Audit {
     highest: f64,
     /// Particle-frames outside the tank, thrown over its rim.
     spilled: usize,
+    /// Particles that left the domain box over the rim (removed by the solver).
+    removed: usize,
     /// The states of each body at each frame.
     poses: Vec<Vec<Pose>>,
 }
@@ -190,12 +192,28 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
         max_speed: 0.0,
         highest: f64::MIN,
         spilled: 0,
+        removed: 0,
         poses: Vec::new(),
     };
+    // The domain box of `Case::scene`: a particle that leaves it is removed.
+    let (domain_lo, domain_hi) = (DVec3::splat(-3.0 * dx), tank + DVec3::splat(3.0 * dx));
+    let mut on_the_way_out = 0;
+    let mut alive = n0;
     for f in 0..frames {
         let particles = read_frame(&out, f);
         let states: Vec<&Pose> = poses.iter().map(|p| &p[f]).collect();
-        assert_eq!(particles.len(), n0, "frame {f}: particles lost");
+        // Only spray leaves: as many particles as the frame before had on a
+        // ballistic path out of the domain box (x + v dt - g dt^2 / 2 outside it,
+        // with a spacing's margin) from above the rim or outside the footprint;
+        // any other loss went through a wall or the floor.
+        let lost = alive - particles.len();
+        assert!(
+            lost <= on_the_way_out,
+            "frame {f}: {lost} particles lost, {on_the_way_out} were on their way out over the rim"
+        );
+        a.removed += lost;
+        alive = particles.len();
+        on_the_way_out = 0;
         let (mut kinetic, mut potential) = (0.0, 0.0);
         for (i, p) in particles.iter().enumerate() {
             let x = DVec3::from(p.x.map(f64::from));
@@ -259,6 +277,10 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
             kinetic += 0.5 * m * v.length_squared();
             potential += m * G * x.y;
             a.max_speed = a.max_speed.max(v.length());
+            let ahead = x + v * frame_dt - DVec3::new(0.0, 0.5 * G * frame_dt * frame_dt, 0.0);
+            let leaving = ahead.cmplt(domain_lo + DVec3::splat(dx)).any()
+                || ahead.cmpgt(domain_hi - DVec3::splat(dx)).any();
+            on_the_way_out += (leaving && (x.y >= tank.y || outside(x))) as usize;
         }
         for (k, s) in case.solids.iter().enumerate() {
             let p = states[k];
@@ -334,7 +356,7 @@ fn report(case: &str, a: &Audit) {
     println!(
         "{case}: {} particles, {} frames, worst compression {:.1} % ({}), {} particle-frames over the bound, largest energy gain {:+.3} \
          of what gravity released, deepest particle in a body {:+.2} spacings, fastest particle {:.2} m/s, highest {:.3} m, \
-         {} particle-frames spilled over the rim",
+         {} particle-frames spilled over the rim, {} particles left the domain over it",
         a.fluid,
         a.frames,
         100.0 * a.worst_compression,
@@ -344,7 +366,8 @@ fn report(case: &str, a: &Audit) {
         a.deepest.max(-99.0),
         a.max_speed,
         a.highest,
-        a.spilled
+        a.spilled,
+        a.removed
     );
     assert!(
         a.worst_gain < ENERGY_TOLERANCE,

@@ -8,6 +8,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::{Effect, PairTerm, StepView, ViscosityTerm};
+use crate::lanes::{Real, V3};
 use crate::neighbours::BLOCK;
 
 /// Dimension d of eq. (9).
@@ -32,17 +33,52 @@ impl Viscosity {
     }
 }
 
+/// Eq. 9's pair term between fluid particles before its factor eta 2 (d + 2),
+/// as the factor t of x_ij (grad W_ij = g x_ij):
+/// m (v_ij . x_ij) / (rho_j (|x_ij|^2 + eps h^2)) grad W_ij = t x_ij.
+#[inline(always)]
+pub fn laplacian_factor<L: Real>(
+    m: L,
+    v_ij: V3<L>,
+    x_ij: V3<L>,
+    rho_j: L,
+    r2: L,
+    eps_h2: L,
+    g: L,
+) -> L {
+    g * m * v_ij.dot(x_ij) * (rho_j * (r2 + eps_h2)).recip()
+}
+
+/// Eq. 9's term against a boundary sample (Akinci et al. 2012: the sample's
+/// volume psi_b / rho_i in place of m / rho_j, the 1 / rho_i left to the
+/// caller), before the factor eta 2 (d + 2) / rho_i, as the factor t of x_ib:
+/// psi_b (v_ib . x_ib) / (|x_ib|^2 + eps h^2) grad W_ib = t x_ib.
+#[inline(always)]
+pub fn boundary_laplacian_factor<L: Real>(
+    psi: L,
+    v_ib: V3<L>,
+    x_ib: V3<L>,
+    r2: L,
+    eps_h2: L,
+    g: L,
+) -> L {
+    g * psi * v_ib.dot(x_ib) * (r2 + eps_h2).recip()
+}
+
 impl Effect for Viscosity {
     fn name(&self) -> &'static str {
         "viscosity"
     }
 
+    /// The same terms as the pressure pass sums, one lane at a time, as a pass
+    /// of its own (for tests).
     fn apply(&self, view: &StepView, a: &mut [Vec3]) {
         let f = view.fluid;
         let b = view.boundary;
         let (x, v, rho, m) = (&f.x, &f.v, &f.rho, f.mass);
         let factor_f = self.fluid * 2.0 * (D + 2.0);
         let factor_b = self.boundary * 2.0 * (D + 2.0);
+        let splat = V3::<f32>::splat;
         a.par_chunks_mut(BLOCK)
             .enumerate()
             .for_each(|(blk, a_blk)| {
@@ -56,9 +92,10 @@ impl Effect for Viscosity {
                             let j = j as usize;
                             let x_ij = xi - x[j];
                             let r2 = x_ij.length_squared();
-                            let grad = view.kernel.grad_w(x_ij, r2.sqrt());
+                            let g = view.kernel.grad_factor(r2);
+                            let (v_ij, x_ijl) = (splat(vi - v[j]), splat(x_ij));
                             lap +=
-                                grad * (m * (vi - v[j]).dot(x_ij) / (rho[j] * (r2 + self.eps_h2)));
+                                x_ij * laplacian_factor(m, v_ij, x_ijl, rho[j], r2, self.eps_h2, g);
                         });
                         lap *= factor_f;
                     }
@@ -68,9 +105,11 @@ impl Effect for Viscosity {
                             let kb = kb as usize;
                             let x_ib = xi - b.x[kb];
                             let r2 = x_ib.length_squared();
-                            let grad = view.kernel.grad_w(x_ib, r2.sqrt());
+                            let g = view.kernel.grad_factor(r2);
                             let psi = b.psi[kb] * b.viscous_weight(kb);
-                            lap_b += grad * (psi * vi.dot(x_ib) / (r2 + self.eps_h2));
+                            let (v_ib, x_ibl) = (splat(vi - b.velocity(kb)), splat(x_ib));
+                            lap_b += x_ib
+                                * boundary_laplacian_factor(psi, v_ib, x_ibl, r2, self.eps_h2, g);
                         });
                         lap += lap_b * (factor_b / rho[i]);
                     }

@@ -1,0 +1,104 @@
+//! Steps 1 and 2: the neighbourhood (with the density summation, eq. 5),
+//! the pressures (eq. 6) and the boundary samples' extrapolated pressure.
+
+use super::*;
+
+impl Simulation {
+    /// Step 1: counting sort into the grid, reorder the particle arrays along the
+    /// Morton curve, rebuild the neighbour lists (and sum the densities, step 2).
+    pub(super) fn update_neighbourhood(&mut self) {
+        self.grid
+            .sort(&self.fluid.x, &mut self.cell, &mut self.perm);
+        // The accelerations are dead until the pressure pass writes every one of
+        // them: their array is the reordering's scratch (one array less to hold).
+        let f = &mut self.fluid;
+        permute(&mut f.x, &mut f.a, &self.perm);
+        permute(&mut f.v, &mut f.a, &self.perm);
+        if self.params.continuity {
+            // Integrated, not recomputed: the densities travel with their particles.
+            permute(&mut self.fluid.rho, &mut self.scalar_scratch, &self.perm);
+        }
+        let b = &self.boundary;
+        // Summation (eq. 5) rides along the search, which has the distances at hand.
+        let density = (!self.params.continuity).then(|| DensitySum {
+            kernel: &self.kernel,
+            mass: self.fluid.mass,
+            psi: &b.psi,
+            rho: &mut self.fluid.rho,
+        });
+        self.neighbours.build(
+            &self.fluid.x,
+            &self.grid,
+            &b.x,
+            &b.grid,
+            b.body_grid.as_ref().map(|g| (g, b.n_static as u32)),
+            self.kernel.support_radius,
+            density,
+        );
+    }
+
+    /// Step 2: the density by summation or, when the scene asks for it, its rate by
+    /// the continuity equation (with density diffusion if switched on); then the
+    /// pressures. Returns the mean and max compression.
+    pub(super) fn density_pressure(&mut self) -> (f32, f32) {
+        if !self.params.continuity {
+            return self.compute_density_pressure();
+        }
+        let errors = crate::continuity::advance_density(
+            self.last_dt,
+            &mut self.fluid,
+            &self.boundary,
+            &self.neighbours,
+            &self.kernel,
+            &self.params,
+            self.density_diffusion.as_ref(),
+        );
+        if self.density_diffusion.is_some()
+            && let Some(entry) = self.times.effects.last_mut()
+        {
+            entry.2 += 1;
+        }
+        errors
+    }
+
+    /// Step 2 (summation): the densities rho_i = sum_j m_j W_ij + sum_b psi_b W_ib
+    /// (eq. 5 with Akinci 2012, eq. 4) were summed with the neighbour search; here
+    /// p_i from eq. (6). Returns the mean and max compression.
+    pub(super) fn compute_density_pressure(&mut self) -> (f32, f32) {
+        let f = &mut self.fluid;
+        let params = &self.params;
+        let (sum, max) = f
+            .rho
+            .par_chunks(BLOCK)
+            .zip(f.p_over_rho2.par_chunks_mut(BLOCK))
+            .map(|(rho_blk, dp_blk)| {
+                let (mut sum, mut max) = (0.0f64, 0.0f32);
+                for (&rho, dp_i) in rho_blk.iter().zip(dp_blk.iter_mut()) {
+                    *dp_i = params.pressure(rho) / (rho * rho);
+                    let err = ((rho - params.rho0) / params.rho0).max(0.0);
+                    sum += err as f64;
+                    max = max.max(err);
+                }
+                (sum, max)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        ((sum / f.x.len().max(1) as f64) as f32, max)
+    }
+
+    /// Step 2b (optional): each boundary sample's pressure from the fluid around
+    /// it (Adami, Hu & Adams 2012, eq. 27; `extrapolation.rs`), stored as p_b / rho0^2.
+    pub(super) fn extrapolate_boundary_pressure(&mut self) {
+        let b = &self.boundary;
+        self.boundary_dp.resize(b.len(), 0.0);
+        let fluid = FluidState {
+            x: &self.fluid.x,
+            dp: &self.fluid.p_over_rho2,
+            rho: &self.fluid.rho,
+            grid: &self.grid,
+            kernel: &self.kernel,
+            gravity: self.params.gravity,
+            inv_rho02: 1.0 / (self.params.rho0 * self.params.rho0),
+        };
+        extrapolate_boundary_pressure(self.neighbours.width(), &b.x, &fluid, &mut self.boundary_dp);
+    }
+}

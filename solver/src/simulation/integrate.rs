@@ -1,0 +1,215 @@
+//! Steps 5-7: the extremes that set dt, symplectic Euler with the collision
+//! step, the particles that leave the domain, the push out of box obstacles,
+//! and the blow-up diagnostic.
+
+use super::*;
+
+impl Simulation {
+    /// Largest speed, largest acceleration, and the particle with the largest acceleration.
+    pub(super) fn extremes(&self) -> (f32, f32, usize) {
+        let f = &self.fluid;
+        let (v2, a2, worst) =
+            f.v.par_iter()
+                .zip(f.a.par_iter())
+                .enumerate()
+                .with_min_len(BLOCK)
+                .map(|(i, (v, a))| (v.length_squared(), a.length_squared(), i))
+                .reduce(
+                    || (0.0, 0.0, 0),
+                    |x, y| {
+                        let v2 = if x.0.is_nan() || y.0.is_nan() {
+                            f32::NAN
+                        } else {
+                            x.0.max(y.0)
+                        };
+                        let (a2, worst) = if y.1.is_nan() || (!x.1.is_nan() && y.1 > x.1) {
+                            (y.1, y.2)
+                        } else {
+                            (x.1, x.2)
+                        };
+                        (v2, a2, worst)
+                    },
+                );
+        (v2.sqrt(), a2.sqrt(), worst)
+    }
+
+    /// Steps 6 and 7: symplectic Euler, then the boundary conditions: a particle
+    /// that came closer than half a spacing to a boundary sample's surface (within
+    /// the sample's patch) is put back on it with its normal velocity removed.
+    /// Returns how many particles are outside the domain box now (they leave the
+    /// simulation: `remove_outside_domain`).
+    pub(super) fn integrate(&mut self, dt: f32) -> usize {
+        self.last_dt = dt;
+        let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+        let dx = self.params.spacing;
+        let d_min = 0.5 * dx;
+        // A sample's patch: lateral distances under 0.75 dx cover a flat wall's
+        // square lattice of samples (the farthest point is 0.71 dx from the nearest),
+        // but leave out the particle one spacing beside an edge sample, whose normal
+        // may face along the neighbouring face (a patch of dx pushed such a particle
+        // half a spacing sideways in one step: 60 % compression by a box obstacle).
+        let patch2 = (0.75 * dx) * (0.75 * dx);
+        let b = &self.boundary;
+        let nb = &self.neighbours;
+        let f = &mut self.fluid;
+        f.x.par_chunks_mut(BLOCK)
+            .zip(f.v.par_chunks_mut(BLOCK))
+            .zip(f.a.par_chunks(BLOCK))
+            .enumerate()
+            .map(|(blk, ((x_blk, v_blk), a_blk))| {
+                let mut outside = 0;
+                for (k, ((x, v), a)) in x_blk
+                    .iter_mut()
+                    .zip(v_blk.iter_mut())
+                    .zip(a_blk)
+                    .enumerate()
+                {
+                    let x_old = *x;
+                    *v += *a * dt;
+                    *x += *v * dt;
+                    nb.boundary(blk * BLOCK + k).each(|kb| {
+                        let kb = kb as usize;
+                        let mut n = b.n[kb];
+                        if b.objects[b.object[kb] as usize].two_sided
+                            && (x_old - b.x[kb]).dot(n) < 0.0
+                        {
+                            n = -n;
+                        }
+                        let x_ib = *x - b.x[kb];
+                        let d = x_ib.dot(n);
+                        if d < d_min && d > -dx && x_ib.length_squared() - d * d < patch2 {
+                            *x += n * (d_min - d);
+                            // Remove the approach velocity relative to the (moving) surface.
+                            let vn = (*v - b.velocity(kb)).dot(n);
+                            if vn < 0.0 {
+                                *v -= n * vn;
+                            }
+                        }
+                    });
+                    if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
+                        outside += 1;
+                    }
+                }
+                outside
+            })
+            .sum()
+    }
+
+    /// Removes the fluid particles outside the domain box and counts them, as
+    /// spilled (beside or above the static boundary's bounding box: over the rim
+    /// of an open tank) or leaked (below it, inside its footprint: through the
+    /// floor). The order of the rest does not matter: the next step sorts them.
+    pub(super) fn remove_outside_domain(&mut self) -> (usize, usize) {
+        let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+        let (b_lo, b_hi) = self.boundary.x[..self.boundary.n_static]
+            .iter()
+            .fold((hi, lo), |(a, b), x| (a.min(*x), b.max(*x)));
+        let f = &mut self.fluid;
+        let (mut spilled, mut leaked) = (0, 0);
+        let mut i = 0;
+        while i < f.x.len() {
+            let x = f.x[i];
+            if x.cmpge(lo).all() && x.cmple(hi).all() {
+                i += 1;
+                continue;
+            }
+            let under_footprint =
+                x.y < b_hi.y && x.x >= b_lo.x && x.x <= b_hi.x && x.z >= b_lo.z && x.z <= b_hi.z;
+            if under_footprint {
+                leaked += 1;
+            } else {
+                spilled += 1;
+            }
+            f.x.swap_remove(i);
+            f.v.swap_remove(i);
+            f.a.swap_remove(i);
+            f.rho.swap_remove(i);
+            f.p_over_rho2.swap_remove(i);
+            if f.drho.len() > i {
+                f.drho.swap_remove(i);
+            }
+        }
+        (spilled, leaked)
+    }
+
+    /// Puts each fluid particle found inside a static box obstacle back half a
+    /// spacing in front of the box's nearest face whose outside is open (not in
+    /// another solid, not under a tank's floor, inside the domain), and removes
+    /// its velocity into the box. Returns how many it moved.
+    pub(super) fn push_out_of_boxes(&mut self) -> usize {
+        if self.boundary.solid_boxes.is_empty() {
+            return 0;
+        }
+        let half = 0.5 * self.params.spacing;
+        let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+        let boundary = &self.boundary;
+        let f = &mut self.fluid;
+        let mut moved = 0;
+        for (x, v) in f.x.iter_mut().zip(f.v.iter_mut()) {
+            for &(b_lo, b_hi) in &boundary.solid_boxes {
+                if !(x.cmpgt(b_lo).all() && x.cmplt(b_hi).all()) {
+                    continue;
+                }
+                // The faces by distance: (distance, outward normal, landing point).
+                let mut faces = [(0.0f32, Vec3::ZERO, Vec3::ZERO); 6];
+                for a in 0..3 {
+                    let n = Vec3::AXES[a];
+                    let (mut down, mut up) = (*x, *x);
+                    down[a] = b_lo[a] - half;
+                    up[a] = b_hi[a] + half;
+                    faces[2 * a] = (x[a] - b_lo[a], -n, down);
+                    faces[2 * a + 1] = (b_hi[a] - x[a], n, up);
+                }
+                faces.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let open = |p: Vec3| {
+                    p.cmpge(lo).all()
+                        && p.cmple(hi).all()
+                        && !boundary.in_solid_box(p)
+                        && !boundary.under_tank_floor(p)
+                };
+                if let Some(&(_, n, p)) = faces.iter().find(|(_, _, p)| open(*p)) {
+                    *x = p;
+                    let vn = v.dot(n);
+                    if vn < 0.0 {
+                        *v -= vn * n;
+                    }
+                    moved += 1;
+                }
+                break;
+            }
+        }
+        moved
+    }
+
+    /// The diagnostic of a blow-up at `particle`; `a` is known only once the
+    /// pressure pass ran (before, its array holds the reordering's scratch).
+    pub(super) fn blow_up(&self, particle: usize, what: &str, a_known: bool) -> BlowUp {
+        let f = &self.fluid;
+        let neighbours: Vec<usize> = self
+            .neighbours
+            .fluid(particle)
+            .to_vec()
+            .into_iter()
+            .take(8)
+            .map(|j| j as usize)
+            .collect();
+        BlowUp {
+            step: self.step,
+            t: self.t,
+            particle,
+            message: format!(
+                "{what}: x = {:?}, v = {:?}, a = {}, rho = {}, p = {}, {} fluid neighbours (first: {neighbours:?})",
+                f.x[particle],
+                f.v[particle],
+                if a_known {
+                    format!("{:?}", f.a[particle])
+                } else {
+                    "(not yet computed)".to_string()
+                },
+                f.rho[particle],
+                self.params.pressure(f.rho[particle]),
+                self.neighbours.fluid(particle).count()
+            ),
+        }
+    }
+}

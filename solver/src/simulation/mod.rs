@@ -1,0 +1,395 @@
+//! The WCSPH step, read top to bottom as the thesis's Algorithm 3.1:
+//!
+//! 1. neighbourhood: sort the particles into the grid, build neighbour lists
+//!    (Algorithm 3.1 line 5, done first so every step starts from fresh lists);
+//! 2. density rho_i by summation (eq. 5) and pressure p_i by the state equation (eq. 6);
+//!    then, by default, each boundary sample's pressure extrapolated from the fluid
+//!    (Adami et al. 2012, eq. 27);
+//! 3. pressure acceleration (eq. 7) against fluid and boundaries (Akinci 2012), plus gravity,
+//!    and the pairwise effects the scene switches on (viscosity, eqs. 8-9) in the same loop;
+//! 4. the other non-pressure effects the scene switches on, each a pass of its own;
+//! 5. the time step from the acoustic, viscous and force limits;
+//! 6. symplectic Euler: v += a dt, then x += v dt with the new velocity
+//!    (the thesis's line 9 uses the old velocity, which is unstable);
+//! 7. boundary conditions: the domain box as a last-resort wall.
+//!
+//! `Simulation::step` below lists the stages; each lives in a file named after it:
+//! `density.rs` (steps 1-2), `pressure.rs` (step 3), `effect_stages.rs` (steps 4
+//! and 5b), `integrate.rs` (steps 5-7 and the blow-up diagnostic), `exchange.rs`
+//! (the forces and poses exchanged with the rigid side), `params.rs` (the
+//! constants and eq. 6) and `report.rs` (what a step reports).
+
+use std::time::{Duration, Instant};
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+use common::messages::{BodyForce, BodyState, FluidParticle, ForcesHeader};
+use common::scene::Scene;
+
+use crate::boundary::BoundarySet;
+use crate::boundary::bodies::Bodies;
+use crate::boundary_pairs::{BoundaryInputs, Particle, boundary_acceleration};
+use crate::coupling::{InProcess, RigidLink};
+use crate::effects::density_diffusion::DensityDiffusion;
+use crate::effects::{
+    Effect, PairTerm, Stage, StepView, ViscosityTerm, density_diffusion_for, effects_for,
+};
+use crate::extrapolation::{FluidState, extrapolate_boundary_pressure};
+use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
+use crate::fluid_pairs::{BATCH, PairInputs, pair_sums};
+use crate::grid::{Grid, permute};
+use crate::kernel::Kernel;
+use crate::lanes::{PerLanes, Real};
+use crate::neighbours::{BLOCK, DensitySum, NeighbourLists};
+use crate::stats::RunStats;
+use crate::timestep::{DtInputs, DtLimit, choose_dt};
+
+mod density;
+mod effect_stages;
+mod exchange;
+mod integrate;
+mod params;
+mod pressure;
+mod report;
+
+pub use params::Params;
+pub use report::{BlowUp, PhaseTimes, StepError, StepReport};
+
+/// Compression (rho / rho0 - 1) beyond which a step is a blow-up. The speed of
+/// sound is chosen for about 1 % (c0 = 10 v_max); at 100 % Tait's equation
+/// (gamma 7) gives 127 k1 of pressure, far past what the acoustic time step
+/// resolves, and no stable run comes near it.
+pub const BLOW_UP_COMPRESSION: f32 = 1.0;
+
+/// The whole fluid simulation: state in sets, logic in `step`.
+pub struct Simulation {
+    pub params: Params,
+    pub kernel: Kernel,
+    pub fluid: FluidSet,
+    pub boundary: BoundarySet,
+    pub neighbours: NeighbourLists,
+    pub effects: Vec<Box<dyn Effect>>,
+    /// Density diffusion (delta-SPH), a term of the continuity pass, when switched on.
+    pub density_diffusion: Option<DensityDiffusion>,
+    grid: Grid,
+    cell: Vec<u32>,
+    perm: Vec<u32>,
+    /// For reordering the densities (only with the continuity equation).
+    scalar_scratch: Vec<f32>,
+    /// Per block, per boundary object: force of the fluid on that object and its
+    /// moment about the origin.
+    reaction_scratch: Vec<[DVec3; 2]>,
+    /// Force the fluid exerts on each boundary object in the last step, N
+    /// (the reaction of Akinci 2012's boundary pressure and viscosity forces).
+    pub boundary_force: Vec<DVec3>,
+    /// Moment of that force about the world origin, N m.
+    pub boundary_moment: Vec<DVec3>,
+    /// p_b / rho0^2 of each boundary sample (only with extrapolated boundary pressure).
+    boundary_dp: Vec<f32>,
+    /// The dynamic bodies' samples, when the scene has bodies.
+    pub bodies: Option<Bodies>,
+    /// The rigid side of the coupling, when the scene has bodies.
+    link: Option<Box<dyn RigidLink>>,
+    /// Forces of the last step on each body, as sent.
+    pub body_forces: Vec<BodyForce>,
+    states: Vec<BodyState>,
+    /// The time step the last step took (0 before the first), s: the continuity
+    /// equation advances the density over it at the start of the next.
+    last_dt: f32,
+    /// Simulated time, s.
+    pub t: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Fluid particles removed at start because they began in or against a boundary.
+    pub removed_at_start: usize,
+    /// Inlets and outflows, when the scene has any.
+    pub emitters: Option<crate::emitters::Emitters>,
+    pub times: PhaseTimes,
+    pub stats: RunStats,
+}
+
+impl Simulation {
+    /// Builds the boundaries and the fluid of a validated scene.
+    pub fn new(scene: &Scene) -> Result<Self, String> {
+        let params = Params::from_scene(scene);
+        let kernel = Kernel::new(scene.physics.kernel, scene.support_radius() as f32);
+        let grid = Grid::new(params.domain_min, params.domain_max, kernel.support_radius);
+        let mut boundary = BoundarySet::build(scene, &kernel, grid.clone())?;
+        // Moving walls and bodies: their samples move every step.
+        let bodies = Bodies::build(scene, &kernel, &mut boundary)?;
+        let (mut x, mut v, removed_at_start) = sample_fluid(scene, &boundary, &kernel);
+        x.shrink_to_fit();
+        v.shrink_to_fit();
+        if x.is_empty() {
+            return Err(
+                "no fluid particle is left: every fluid block lies inside or against a boundary"
+                    .into(),
+            );
+        }
+        let n = x.len();
+        let mut fluid = FluidSet {
+            x,
+            v,
+            a: vec![Vec3::ZERO; n],
+            // The continuity equation integrates from rest density; summation overwrites it.
+            rho: vec![params.rho0; n],
+            p_over_rho2: vec![0.0; n],
+            drho: if params.continuity {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
+            mass: lattice_mass(params.rho0, params.spacing, &kernel),
+        };
+        // Emitters add particles during the run: room for all of them now, so
+        // that the arrays never reallocate in the step.
+        let emitters = crate::emitters::Emitters::new(scene, fluid.mass, params.rho0);
+        let extra = emitters
+            .as_ref()
+            .map(|e| e.capacity_needed(scene.output.duration))
+            .unwrap_or(0);
+        if extra > 0 {
+            fluid.x.reserve_exact(extra);
+            fluid.v.reserve_exact(extra);
+            fluid.a.reserve_exact(extra);
+            fluid.rho.reserve_exact(extra);
+            fluid.p_over_rho2.reserve_exact(extra);
+            if params.continuity {
+                fluid.drho.reserve_exact(extra);
+            }
+        }
+        let effects = effects_for(scene);
+        let density_diffusion = density_diffusion_for(scene);
+        let times = PhaseTimes {
+            effects: effects
+                .iter()
+                .map(|e| e.name())
+                .chain(density_diffusion.as_ref().map(|d| d.name()))
+                .map(|name| (name, Duration::ZERO, 0))
+                .collect(),
+            ..Default::default()
+        };
+        let continuity = params.continuity;
+        let objects = boundary.objects.len();
+        let mut sim = Self {
+            params,
+            kernel,
+            fluid,
+            boundary,
+            neighbours: NeighbourLists::default(),
+            effects,
+            density_diffusion,
+            grid,
+            cell: Vec::with_capacity(n + extra),
+            perm: Vec::with_capacity(n + extra),
+            scalar_scratch: if continuity {
+                Vec::with_capacity(n + extra)
+            } else {
+                Vec::new()
+            },
+            reaction_scratch: vec![[DVec3::ZERO; 2]; n.div_ceil(BLOCK) * objects],
+            boundary_force: vec![DVec3::ZERO; objects],
+            boundary_moment: vec![DVec3::ZERO; objects],
+            body_forces: vec![BodyForce::default(); scene.body.len()],
+            states: Vec::with_capacity(scene.body.len()),
+            link: None,
+            boundary_dp: Vec::new(),
+            bodies,
+            t: 0.0,
+            last_dt: 0.0,
+            step: 0,
+            removed_at_start,
+            emitters,
+            times,
+            stats: RunStats::default(),
+        };
+        sim.fit_sort_buffers();
+        if !scene.body.is_empty() {
+            // The same rapier world in this process until a process link replaces it.
+            let world = rigid::RigidWorld::new(scene)?;
+            sim.attach(Box::new(InProcess::new(world)))
+                .map_err(|e| e.to_string())?;
+        }
+        // Densities and pressures of the initial state, for the first frame.
+        sim.update_neighbourhood();
+        sim.density_pressure();
+        Ok(sim)
+    }
+
+    /// The time step the last step took (0 before the first), s.
+    pub fn last_dt(&self) -> f32 {
+        self.last_dt
+    }
+
+    /// Sets the step counter, time and last time step of a restored state, and
+    /// sizes the work arrays to its particle count.
+    pub(crate) fn resume_at(&mut self, step: u64, t: f64, last_dt: f32) {
+        self.step = step;
+        self.t = t;
+        self.last_dt = last_dt;
+        self.fit_sort_buffers();
+    }
+
+    /// Tells the rigid side the run is over.
+    pub fn finish(&mut self) {
+        if let Some(link) = self.link.as_mut() {
+            link.finish();
+        }
+    }
+
+    /// How the bodies are coupled, for the summary.
+    pub fn coupling(&self) -> Option<&'static str> {
+        self.link.as_ref().map(|l| l.describe())
+    }
+
+    /// One step of at most `max_dt` seconds.
+    pub fn step(&mut self, max_dt: f64) -> Result<StepReport, StepError> {
+        let t0 = Instant::now();
+        let particles = self.fluid.len() as u64;
+        self.update_neighbourhood();
+        let t1 = Instant::now();
+        let (density_error_mean, density_error_max) = self.density_pressure();
+        if density_error_max > BLOW_UP_COMPRESSION || density_error_max.is_nan() {
+            // Rare path: find the most compressed particle for the diagnostic.
+            let worst = self
+                .fluid
+                .rho
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(i, _)| i)
+                .unwrap_or(0);
+            return Err(StepError::BlowUp(self.blow_up(
+                worst,
+                &format!(
+                    "density {:.0} % above rest (the bound is {:.0} %; WCSPH keeps it near 1 %): \
+                     the time step is too large for the speed of sound (lower physics.cfl or \
+                     physics.dt, or raise physics.c0_factor)",
+                    100.0 * density_error_max,
+                    100.0 * BLOW_UP_COMPRESSION
+                ),
+                false,
+            )));
+        }
+        if self.params.extrapolate_boundary_pressure {
+            self.extrapolate_boundary_pressure();
+        }
+        let t2 = Instant::now();
+        self.compute_pressure_accelerations();
+        let t3 = Instant::now();
+        self.apply_effects();
+        let t4 = Instant::now();
+        let (v_max, a_max, worst) = self.extremes();
+        if !(v_max.is_finite() && a_max.is_finite()) {
+            return Err(StepError::BlowUp(self.blow_up(
+                worst,
+                "non-finite velocity or acceleration",
+                true,
+            )));
+        }
+        let (mut dt, mut limit) = choose_dt(&DtInputs {
+            h: self.params.spacing,
+            cfl: self.params.cfl,
+            c0: self.params.c0,
+            v_max,
+            a_max,
+            effect_limit: self
+                .effects
+                .iter()
+                .filter_map(|e| e.dt_limit(self.params.spacing))
+                .reduce(f32::min),
+            fixed: self.params.fixed_dt,
+        });
+        if (dt as f64) >= max_dt {
+            dt = max_dt as f32;
+            limit = DtLimit::Frame;
+        }
+        self.filter_velocities(dt);
+        // Coupling: the fluid's forces on the bodies during this step go out before the
+        // fluid moves, so the rigid side steps while the fluid integrates.
+        self.send_body_forces(dt)?;
+        let (mut spilled, mut leaked) = (0, 0);
+        if self.integrate(dt) > 0 {
+            (spilled, leaked) = self.remove_outside_domain();
+            self.fit_sort_buffers();
+        }
+        let pushed_out = self.push_out_of_boxes();
+        let t5 = Instant::now();
+        self.t += dt as f64;
+        if let Some(e) = self.emitters.as_mut()
+            && e.update(&mut self.fluid, self.t, dt as f64, self.params.rho0)
+        {
+            self.fit_sort_buffers();
+        }
+        self.step += 1;
+        self.receive_body_poses()?;
+        self.times.neighbours += t1 - t0;
+        self.times.density += t2 - t1;
+        self.times.forces += t3 - t2;
+        self.times.integrate += t5 - t4;
+        let report = StepReport {
+            dt,
+            limit,
+            v_max,
+            a_max,
+            density_error_mean,
+            density_error_max,
+            spilled,
+            leaked,
+            pushed_out,
+        };
+        self.stats.record(&report);
+        self.stats.particle_steps += particles;
+        Ok(report)
+    }
+
+    /// Sizes the sort buffers to the particle count (within their reserved capacity).
+    fn fit_sort_buffers(&mut self) {
+        let n = self.fluid.len();
+        self.cell.resize(n, 0);
+        self.perm.resize(n, 0);
+        if self.params.continuity {
+            self.scalar_scratch.resize(n, 0.0);
+        }
+    }
+
+    /// The particles in the wire and PLY layout.
+    pub fn write_particles(&self, out: &mut Vec<FluidParticle>) {
+        let f = &self.fluid;
+        out.clear();
+        out.extend((0..f.len()).map(|i| FluidParticle {
+            x: f.x[i].to_array(),
+            v: f.v[i].to_array(),
+            rho: f.rho[i],
+            p: self.params.pressure(f.rho[i]),
+        }));
+    }
+
+    /// Kinetic energy of the fluid, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        let m = self.fluid.mass as f64;
+        self.fluid
+            .v
+            .par_iter()
+            .map(|v| 0.5 * m * v.length_squared() as f64)
+            .sum()
+    }
+
+    /// Bytes of heap the solver's arrays hold (fluid, boundary, grid, lists, scratch).
+    pub fn heap_bytes(&self) -> usize {
+        self.fluid.heap_bytes()
+            + self.neighbours.heap_bytes()
+            + 4 * (self.cell.capacity() + self.perm.capacity())
+            // boundary samples: x, n (12 each), psi (4), object (2)
+            + 30 * self.boundary.x.capacity()
+            // two grids (fluid, boundary): a shared rank and a cell start each per cell
+            + 12 * self.grid.cell_count()
+            + 48 * self.reaction_scratch.capacity()
+            + 4 * self.boundary_dp.capacity()
+            + 4 * self.scalar_scratch.capacity()
+    }
+}
+
+#[cfg(test)]
+mod tests;

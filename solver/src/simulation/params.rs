@@ -1,0 +1,73 @@
+//! The step's constants, derived once from the scene, and the equation of state (eq. 6).
+
+use super::*;
+
+/// Constants of the step, derived once from the scene.
+#[derive(Debug, Clone)]
+pub struct Params {
+    /// Rest density rho0, kg/m^3.
+    pub rho0: f32,
+    pub gravity: Vec3,
+    /// Speed of sound c0, m/s.
+    pub c0: f32,
+    /// Stiffness k1 = rho0 c0^2 / k2 of eq. (6), Pa.
+    pub k1: f32,
+    /// Exponent k2 of eq. (6).
+    pub gamma: f32,
+    pub clamp_negative_pressure: bool,
+    /// Boundary samples take pressures extrapolated from the fluid (else Akinci's single term).
+    pub extrapolate_boundary_pressure: bool,
+    /// alpha of the normal damping that goes with the extrapolated boundary pressure.
+    pub boundary_damping: f32,
+    /// Particle spacing, m.
+    pub spacing: f32,
+    pub cfl: f32,
+    pub fixed_dt: Option<f32>,
+    pub domain_min: Vec3,
+    pub domain_max: Vec3,
+    /// Density from the continuity equation (integrated) instead of summation (eq. 5).
+    pub continuity: bool,
+}
+
+impl Params {
+    pub fn from_scene(scene: &Scene) -> Self {
+        let rho0 = scene.physics.rest_density as f32;
+        let c0 = scene.speed_of_sound() as f32;
+        let gamma = scene.physics.gamma as f32;
+        Self {
+            rho0,
+            gravity: DVec3::from(scene.physics.gravity).as_vec3(),
+            c0,
+            k1: rho0 * c0 * c0 / gamma,
+            gamma,
+            clamp_negative_pressure: scene.physics.clamp_negative_pressure,
+            extrapolate_boundary_pressure: scene.physics.boundary_pressure
+                == common::scene::BoundaryPressure::Extrapolated,
+            boundary_damping: scene.physics.boundary_damping as f32,
+            spacing: scene.spacing as f32,
+            cfl: scene.physics.cfl as f32,
+            fixed_dt: scene.physics.dt.map(|d| d as f32),
+            domain_min: DVec3::from(scene.domain.min).as_vec3(),
+            domain_max: DVec3::from(scene.domain.max).as_vec3(),
+            continuity: scene.physics.density == common::scene::DensityMethod::Continuity,
+        }
+    }
+
+    /// Tait-type state equation, eq. (6): p = k1 ((rho / rho0)^k2 - 1).
+    #[inline(always)]
+    pub fn pressure(&self, rho: f32) -> f32 {
+        let ratio = rho / self.rho0;
+        let pow = if self.gamma == 7.0 {
+            let r2 = ratio * ratio;
+            r2 * r2 * r2 * ratio
+        } else {
+            ratio.powf(self.gamma)
+        };
+        let p = self.k1 * (pow - 1.0);
+        if self.clamp_negative_pressure {
+            p.max(0.0)
+        } else {
+            p
+        }
+    }
+}

@@ -1,0 +1,77 @@
+//! What a step reports: its time step, limits and errors, and the phase timers.
+
+use super::*;
+
+/// Wall time spent in each phase of the step.
+#[derive(Debug, Clone, Default)]
+pub struct PhaseTimes {
+    /// Grid sort, reordering, neighbour lists, and the density summation with them.
+    pub neighbours: Duration,
+    /// Pressures (eq. 6), or the continuity equation, and the boundary's pressure.
+    pub density: Duration,
+    /// Pressure accelerations and the effects fused into their pass.
+    pub forces: Duration,
+    /// One entry per effect, in the order they run.
+    pub effects: Vec<(&'static str, Duration, u64)>,
+    pub integrate: Duration,
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy)]
+pub struct StepReport {
+    pub dt: f32,
+    pub limit: DtLimit,
+    pub v_max: f32,
+    pub a_max: f32,
+    /// Mean and max compression (rho - rho0) / rho0 over the fluid, clamped at 0.
+    pub density_error_mean: f32,
+    pub density_error_max: f32,
+    /// Particles that left the domain box this step and were removed: over the
+    /// rim of an open tank (`spilled`), or below the boundary inside its
+    /// footprint, through the floor (`leaked`).
+    pub spilled: usize,
+    pub leaked: usize,
+    /// Particles found inside a static box obstacle after the position update
+    /// and put back half a spacing in front of its nearest open face (a last
+    /// resort, counted: the pressure and the collision step should have held them).
+    pub pushed_out: usize,
+}
+
+/// Why a step failed.
+#[derive(Debug, Clone)]
+pub enum StepError {
+    BlowUp(BlowUp),
+    /// The rigid side of the coupling failed or stopped answering.
+    Coupling(String),
+    /// A moving wall's motion could not be evaluated.
+    Motion(String),
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::BlowUp(b) => b.fmt(f),
+            StepError::Coupling(m) => write!(f, "coupling: {m}"),
+            StepError::Motion(m) => write!(f, "moving wall: {m}"),
+        }
+    }
+}
+
+/// A numerical blow-up: a non-finite or runaway state.
+#[derive(Debug, Clone)]
+pub struct BlowUp {
+    pub step: u64,
+    pub t: f64,
+    pub particle: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for BlowUp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "blow-up at step {} (t = {:.6} s), particle {}: {}",
+            self.step, self.t, self.particle, self.message
+        )
+    }
+}

@@ -1,0 +1,270 @@
+use super::*;
+
+#[test]
+fn fused_viscosity_equals_its_separate_pass() {
+    let mut scene = crate::bench::dam_break_scene(2000);
+    scene.effects.viscosity = Some(common::scene::Viscosity {
+        fluid: 1e-3,
+        boundary: Some(2e-3),
+    });
+    let mut sim = Simulation::new(&scene).unwrap();
+    for _ in 0..30 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    sim.update_neighbourhood();
+    sim.compute_density_pressure();
+    sim.compute_pressure_accelerations();
+    let fused = sim.fluid.a.clone();
+    sim.pressure_pass::<false>(ViscosityTerm::default());
+    let without = sim.fluid.a.clone();
+    let mut a = without.clone();
+    let view = StepView {
+        fluid: &sim.fluid,
+        boundary: &sim.boundary,
+        neighbours: &sim.neighbours,
+        kernel: &sim.kernel,
+        rest_density: sim.params.rho0,
+        dt: 0.0,
+    };
+    sim.effects[0].apply(&view, &mut a);
+    let scale = fused.iter().map(|v| v.length()).fold(0.0, f32::max);
+    let worst = fused
+        .iter()
+        .zip(&a)
+        .map(|(x, y)| (*x - *y).length())
+        .fold(0.0, f32::max);
+    assert!(
+        worst <= 1e-5 * scale,
+        "fused and separate viscosity differ by {worst} (scale {scale})"
+    );
+    // And viscosity changed something: the test would pass vacuously otherwise.
+    let effect = without
+        .iter()
+        .zip(&fused)
+        .map(|(x, y)| (*x - *y).length())
+        .fold(0.0, f32::max);
+    assert!(
+        effect > 100.0 * worst.max(1e-9),
+        "viscosity changes accelerations by up to {effect}, the paths differ by {worst}"
+    );
+}
+
+#[test]
+fn only_the_effects_a_scene_calls_for_run() {
+    let mut scene = crate::bench::dam_break_scene(1000);
+    scene.effects.viscosity = None;
+    let mut sim = Simulation::new(&scene).unwrap();
+    sim.step(f64::INFINITY).unwrap();
+    assert!(
+        sim.effects.is_empty() && sim.times.effects.is_empty(),
+        "no viscosity table, no viscosity module"
+    );
+    // A table with zero coefficients is off too.
+    scene.effects.viscosity = Some(common::scene::Viscosity {
+        fluid: 0.0,
+        boundary: Some(0.0),
+    });
+    assert!(Simulation::new(&scene).unwrap().effects.is_empty());
+    scene.effects.viscosity = Some(common::scene::Viscosity {
+        fluid: 1e-4,
+        boundary: Some(0.0),
+    });
+    let mut sim = Simulation::new(&scene).unwrap();
+    for _ in 0..3 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    assert_eq!(
+        sim.times
+            .effects
+            .iter()
+            .map(|(n, _, runs)| (*n, *runs))
+            .collect::<Vec<_>>(),
+        vec![("viscosity", 3)]
+    );
+    // Every effect on: each runs once per step; then each alone.
+    scene.effects.xsph = Some(common::scene::Xsph::default());
+    scene.effects.surface_tension = Some(common::scene::SurfaceTension::default());
+    let mut sim = Simulation::new(&scene).unwrap();
+    for _ in 0..2 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    let mut ran: Vec<(&str, u64)> = sim.times.effects.iter().map(|(n, _, r)| (*n, *r)).collect();
+    ran.sort();
+    assert_eq!(
+        ran,
+        vec![("surface tension", 2), ("viscosity", 2), ("xsph", 2)]
+    );
+    scene.effects.viscosity = None;
+    scene.effects.surface_tension = None;
+    let sim = Simulation::new(&scene).unwrap();
+    assert_eq!(
+        sim.effects.iter().map(|e| e.name()).collect::<Vec<_>>(),
+        ["xsph"]
+    );
+    // No body: no samples that move, no rigid side, nothing to exchange.
+    assert!(sim.bodies.is_none() && sim.coupling().is_none());
+}
+
+#[test]
+fn density_diffusion_runs_only_with_the_continuity_equation_and_when_switched_on() {
+    let mut scene = crate::bench::dam_break_scene(1000);
+    scene.effects.viscosity = None;
+    let sim = Simulation::new(&scene).unwrap();
+    assert!(sim.density_diffusion.is_none());
+    assert_eq!(
+        sim.fluid.drho.capacity(),
+        0,
+        "summation keeps no rate array"
+    );
+    scene.physics.density = common::scene::DensityMethod::Continuity;
+    let mut sim = Simulation::new(&scene).unwrap();
+    sim.step(f64::INFINITY).unwrap();
+    assert!(sim.density_diffusion.is_none() && sim.times.effects.is_empty());
+    scene.effects.density_diffusion = Some(common::scene::DensityDiffusion::default());
+    let mut sim = Simulation::new(&scene).unwrap();
+    for _ in 0..4 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    // Four steps plus the initial state's pass.
+    assert_eq!(
+        sim.times.effects,
+        vec![("density_diffusion", Duration::ZERO, 5)]
+    );
+}
+
+/// The boundary terms in every width the CPU runs (and in sixteen portable
+/// lanes) against one lane, particle by particle and summed into the
+/// reactions, with every term switched on: a moving tank (sample
+/// velocities), a free-slip obstacle (no drag), the extrapolated pressure
+/// with its damping, and the boundary viscosity.
+#[test]
+fn boundary_terms_agree_in_every_lane_width() {
+    let text = r#"
+        name = "lanes"
+        spacing = 0.02
+        [domain]
+        min = [-0.06, -0.06, -0.06]
+        max = [0.86, 0.46, 0.26]
+        [effects.viscosity]
+        fluid = 1e-3
+        boundary = 2e-3
+        [[fluid]]
+        shape = "box"
+        min = [0.0, 0.0, 0.0]
+        max = [0.2, 0.3, 0.2]
+        [[boundary]]
+        shape = "tank"
+        min = [0.0, 0.0, 0.0]
+        max = [0.8, 0.4, 0.2]
+        motion = { angle = "0.5 * t", axis = [0.0, 1.0, 0.0], center = [0.4, 0.0, 0.1] }
+        [[boundary]]
+        shape = "box"
+        min = [0.3, 0.0, 0.04]
+        max = [0.4, 0.1, 0.16]
+        slip = "free_slip"
+        [output]
+        duration = 1.0
+        fps = 60
+    "#;
+    let scene = common::scene::parse_scene(text, std::path::Path::new("lanes.toml"), &[]).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
+    while sim.t < 0.35 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    assert!(sim.boundary.has_moving() && !sim.boundary.free_slip.is_empty());
+    let objects = sim.boundary.objects.len();
+    /// Every particle's boundary acceleration and the reactions, in `L` lanes.
+    fn terms<L: Real>(sim: &Simulation, viscosity: f32, damping: f32) -> Terms {
+        let (f, nb) = (&sim.fluid, &sim.neighbours);
+        let inputs = BoundaryInputs {
+            b: &sim.boundary,
+            dp: &sim.boundary_dp,
+            kernel: &sim.kernel,
+            mass: f.mass,
+            viscosity,
+            eps_h2: 0.01 * sim.kernel.support_radius2(),
+            damping,
+            eps_d: 0.01 * sim.kernel.support_radius2(),
+        };
+        let (mut batch, mut owners) = ([0u32; BATCH], [0u32; BATCH]);
+        let mut reactions = vec![[DVec3::ZERO; 2]; sim.boundary.objects.len()];
+        let a = (0..f.len())
+            .map(|i| {
+                let p = Particle {
+                    x: f.x[i],
+                    v: f.v[i],
+                    rho: f.rho[i],
+                    dp: f.p_over_rho2[i],
+                    v_mean: f.v[i] * 0.5 + Vec3::new(0.1, -0.2, 0.05),
+                };
+                boundary_acceleration::<L, true>(
+                    &inputs,
+                    &p,
+                    nb.boundary(i),
+                    &mut reactions,
+                    &mut batch,
+                    &mut owners,
+                )
+            })
+            .collect();
+        (a, reactions)
+    }
+    type Terms = (Vec<Vec3>, Vec<[DVec3; 2]>);
+    struct InLanes<'a>(&'a Simulation, f32, f32);
+    impl PerLanes for InLanes<'_> {
+        type Output = Terms;
+        fn run<L: Real>(self) -> Terms {
+            terms::<L>(self.0, self.1, self.2)
+        }
+    }
+    // The largest difference from one lane, and the largest acceleration.
+    let compare = |(a, r): &Terms, (a1, r1): &Terms, what: &str| {
+        let worst = a
+            .iter()
+            .zip(a1)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f32::max);
+        let scale = a1.iter().map(|a| a.length()).fold(0.0, f32::max);
+        assert!(scale > 0.0, "no particle touches a boundary");
+        assert!(
+            worst <= 1e-5 * scale,
+            "{what}: the widths differ by {worst} (scale {scale})"
+        );
+        for (k, (r, r1)) in r.iter().zip(r1).enumerate() {
+            for c in 0..2 {
+                let d = (r[c] - r1[c]).length();
+                assert!(
+                    d <= 1e-5 * r1[c].length().max(1e-9),
+                    "{what}, object {k}: reaction {c} differs by {d} of {}",
+                    r1[c].length()
+                );
+            }
+            assert!(r1[0].length() > 0.0, "object {k} takes no force");
+        }
+    };
+    let (viscosity, damping) = (2e-3, 0.02 * sim.params.c0 * sim.params.spacing * 10.0);
+    let one = terms::<f32>(&sim, viscosity, damping);
+    compare(
+        &terms::<crate::lanes::Portable<16>>(&sim, viscosity, damping),
+        &one,
+        "16 portable",
+    );
+    for w in crate::lanes::Width::available() {
+        let got = w.dispatch(InLanes(&sim, viscosity, damping));
+        compare(&got, &one, &format!("{} lanes", w.lanes()));
+    }
+    crate::lanes::sixteen_for_test("the sixteen-lane boundary terms");
+    let reactions = &one.1;
+    // Each term changes the result by far more than the widths differ: the
+    // comparison above covers them.
+    for (v, d, what) in [(0.0, damping, "viscosity"), (viscosity, 0.0, "damping")] {
+        let (_, without) = terms::<f32>(&sim, v, d);
+        let change = (0..objects)
+            .map(|k| (without[k][0] - reactions[k][0]).length())
+            .fold(0.0, f64::max);
+        assert!(
+            change > 1e-3 * reactions[0][0].length(),
+            "{what} changes no reaction"
+        );
+    }
+}
