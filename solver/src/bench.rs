@@ -145,6 +145,14 @@ pub fn measure(
             shares.push((name.to_string(), d.as_secs_f64() / w));
         }
         shares.push(("integrate".to_string(), t.integrate.as_secs_f64() / w));
+        // Only where the scene has them (their timestamps alone read 0.0x %).
+        for (name, d) in [("exchange", t.exchange), ("emitters", t.emitters)] {
+            if d.as_secs_f64() / w >= 0.005 {
+                shares.push((name.to_string(), d.as_secs_f64() / w));
+            }
+        }
+        // What the phases leave out: the loop around the step.
+        shares.push(("untimed".to_string(), 1.0 - t.total().as_secs_f64() / w));
         let n = sim.fluid.len();
         let peak_bytes_per_particle = peak.map(|p| p / n as f64);
         Ok(BenchResult {
@@ -255,6 +263,10 @@ pub fn run(
     );
     println!(
         "peak B/p: rise of the process's peak RSS over the run, per fluid particle (freed memory returned first)"
+    );
+    println!(
+        "phase shares: of the measured steps' wall time; each stretch of the step in one phase, \
+         untimed: what lies outside them (the loop around the step)"
     );
     for &th in threads {
         let runs: Vec<_> = per_step.iter().filter(|r| r.1 == th).collect();

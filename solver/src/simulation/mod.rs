@@ -305,17 +305,21 @@ impl Simulation {
             dt = max_dt as f32;
             limit = DtLimit::Frame;
         }
+        let t5 = Instant::now();
+        // Timed per effect, as the effects of step 4.
         self.filter_velocities(dt);
         // Coupling: the fluid's forces on the bodies during this step go out before the
         // fluid moves, so the rigid side steps while the fluid integrates.
+        let t6 = Instant::now();
         self.send_body_forces(dt)?;
+        let t7 = Instant::now();
         let (mut spilled, mut leaked) = (0, 0);
         if self.integrate(dt) > 0 {
             (spilled, leaked) = self.remove_outside_domain();
             self.fit_sort_buffers();
         }
         let pushed_out = self.push_out_of_boxes();
-        let t5 = Instant::now();
+        let t8 = Instant::now();
         self.t += dt as f64;
         if let Some(e) = self.emitters.as_mut()
             && e.update(&mut self.fluid, self.t, dt as f64, self.params.rho0)
@@ -323,11 +327,17 @@ impl Simulation {
             self.fit_sort_buffers();
         }
         self.step += 1;
+        let t9 = Instant::now();
         self.receive_body_poses()?;
-        self.times.neighbours += t1 - t0;
-        self.times.density += t2 - t1;
-        self.times.forces += t3 - t2;
-        self.times.integrate += t5 - t4;
+        let t10 = Instant::now();
+        // Each stretch of the step counted once.
+        let times = &mut self.times;
+        times.neighbours += t1 - t0;
+        times.density += t2 - t1;
+        times.forces += t3 - t2;
+        times.integrate += (t5 - t4) + (t8 - t7);
+        times.exchange += (t7 - t6) + (t10 - t9);
+        times.emitters += t9 - t8;
         let report = StepReport {
             dt,
             limit,

@@ -11,9 +11,28 @@ pub struct PhaseTimes {
     pub density: Duration,
     /// Pressure accelerations and the effects fused into their pass.
     pub forces: Duration,
-    /// One entry per effect, in the order they run.
+    /// One entry per effect, in the order they run (the velocity filters too).
     pub effects: Vec<(&'static str, Duration, u64)>,
+    /// The time step's choice, symplectic Euler with the collision step, the
+    /// particles that leave the domain and the push out of box obstacles.
     pub integrate: Duration,
+    /// Forces sent to the rigid side and poses received (with the wait for them).
+    pub exchange: Duration,
+    /// Inlets and outflows.
+    pub emitters: Duration,
+}
+
+impl PhaseTimes {
+    /// All phases together: each stretch of the step is in exactly one.
+    pub fn total(&self) -> Duration {
+        self.neighbours
+            + self.density
+            + self.forces
+            + self.effects.iter().map(|e| e.1).sum::<Duration>()
+            + self.integrate
+            + self.exchange
+            + self.emitters
+    }
 }
 
 /// What one step did.

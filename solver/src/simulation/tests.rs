@@ -268,3 +268,44 @@ fn boundary_terms_agree_in_every_lane_width() {
         );
     }
 }
+
+/// The phase timers are disjoint: they cannot sum to more than the wall time
+/// of the steps they time (XSPH, a velocity filter that runs inside the
+/// integration's stretch, was once counted in both), and they leave out only
+/// the loop around the step (bound: a fifth, for a loaded host's preemptions
+/// between two timestamps; measured well under 1 %).
+#[test]
+fn phase_timers_count_each_stretch_of_the_step_once() {
+    let mut scene = crate::bench::dam_break_scene(3000);
+    scene.effects.xsph = Some(common::scene::Xsph { epsilon: 0.5 });
+    let mut sim = Simulation::new(&scene).unwrap();
+    sim.step(f64::INFINITY).unwrap();
+    sim.times = PhaseTimes {
+        effects: sim
+            .times
+            .effects
+            .iter()
+            .map(|e| (e.0, Duration::ZERO, 0))
+            .collect(),
+        ..Default::default()
+    };
+    let start = Instant::now();
+    for _ in 0..20 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let total = sim.times.total().as_secs_f64();
+    let xsph = sim.times.effects.iter().find(|e| e.0 == "xsph").unwrap().1;
+    assert!(
+        xsph.as_secs_f64() > 0.02 * wall,
+        "XSPH took {xsph:?} of {wall} s"
+    );
+    assert!(
+        total <= wall,
+        "the phases sum to {total} s, the steps took {wall} s"
+    );
+    assert!(
+        total >= 0.8 * wall,
+        "the phases cover {total} s of {wall} s"
+    );
+}
