@@ -4,36 +4,24 @@
 use super::*;
 
 impl Simulation {
-    /// Step 4: each effect the scene switched on adds its acceleration.
+    /// Step 4: each effect the scene switched on adds its acceleration (those
+    /// with a pair term are evaluated inside the pressure pass, the velocity
+    /// filters after dt is chosen).
     pub(super) fn apply_effects(&mut self) {
-        let mut a = std::mem::take(&mut self.fluid.a);
-        let view = StepView {
-            fluid: &self.fluid,
-            boundary: &self.boundary,
-            neighbours: &self.neighbours,
-            kernel: &self.kernel,
-            rest_density: self.params.rho0,
-            dt: 0.0,
-        };
-        for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
-            if effect.pair_term().is_some() || effect.stage() != Stage::Acceleration {
-                continue; // evaluated inside the pressure pass, or after dt is chosen
-            }
-            let start = Instant::now();
-            effect.apply(&view, &mut a);
-            *time += start.elapsed();
-            *runs += 1;
-        }
-        self.fluid.a = a;
+        self.run_effects(0.0, |e| {
+            e.pair_term().is_none() && e.stage() == Stage::Acceleration
+        });
     }
 
     /// Step 5b: the velocity filters the scene switched on (XSPH), now that dt is known.
     pub(super) fn filter_velocities(&mut self, dt: f32) {
-        if !self
-            .effects
-            .iter()
-            .any(|e| e.stage() == Stage::VelocityFilter)
-        {
+        self.run_effects(dt, |e| e.stage() == Stage::VelocityFilter);
+    }
+
+    /// Runs the effects that `chosen` picks, in order, each timed, on the
+    /// accelerations array (where a velocity filter writes its result).
+    fn run_effects(&mut self, dt: f32, chosen: impl Fn(&dyn Effect) -> bool) {
+        if !self.effects.iter().any(|e| chosen(e.as_ref())) {
             return;
         }
         let mut a = std::mem::take(&mut self.fluid.a);
@@ -46,7 +34,7 @@ impl Simulation {
             dt,
         };
         for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
-            if effect.stage() == Stage::VelocityFilter {
+            if chosen(effect.as_ref()) {
                 let start = Instant::now();
                 effect.apply(&view, &mut a);
                 *time += start.elapsed();
