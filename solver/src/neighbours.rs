@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::grid::Grid;
 use crate::kernel::Kernel;
-use crate::lanes::Width;
+use crate::lanes::{PerLanes, Real, Width};
 
 /// Particles per block of neighbour lists (and per parallel task of every pass).
 pub const BLOCK: usize = 512;
@@ -82,7 +82,7 @@ struct Sources<'a> {
 
 impl NeighbourLists {
     /// The lanes the passes run with. The search tests sixteen candidates at a
-    /// time with sixteen lanes (`search_avx512.rs`), and four otherwise.
+    /// time with the AVX-512F lanes (`search_avx512.rs`), and four otherwise.
     pub fn width(&self) -> Width {
         self.lanes.unwrap_or_else(Width::get)
     }
@@ -111,7 +111,7 @@ impl NeighbourLists {
             moving,
             h2: support_radius * support_radius,
         };
-        let wide = self.width().is_sixteen();
+        let wide = self.width();
         let nblocks = x.len().div_ceil(BLOCK);
         self.blocks.resize_with(nblocks, Block::default);
         self.blocks.truncate(nblocks);
@@ -383,27 +383,59 @@ impl BitWriter<'_> {
 type BlockDensity<'a> = Option<(&'a Kernel, f32, &'a [f32], &'a mut [f32])>;
 
 /// Fills the lists (and, with `DENSITY`, the densities) of the particles of one
-/// block, from particle `lo` on; `wide`: with the sixteen-lane search.
+/// block, from particle `lo` on, with the search of `width`'s lanes.
 fn fill_block<const DENSITY: bool>(
     block: &mut Block,
     lo: usize,
     src: &Sources<'_>,
     density: BlockDensity<'_>,
-    wide: bool,
+    width: Width,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        thread_local! {
-            // Per thread, kept between steps: the buffers only grow.
-            static CELLS: std::cell::RefCell<Cells> = Default::default();
-        }
-        return CELLS.with_borrow_mut(|cells| {
-            // SAFETY: `wide` is set only where the CPU has AVX-512F (`Width::is_sixteen`).
-            unsafe { fill_block_avx512::<DENSITY>(block, lo, src, density, cells) }
-        });
+    thread_local! {
+        // Per thread, kept between steps: the buffers only grow.
+        static CELLS: std::cell::RefCell<Cells> = Default::default();
     }
-    let _ = wide;
-    fill_block_with::<DENSITY, false>(block, lo, src, density, &mut Cells::default())
+    // (Borrowed out here: a closure inside the lane task would not be compiled
+    // for the lanes' features.)
+    CELLS.with_borrow_mut(|cells| {
+        width.dispatch(FillBlock::<DENSITY> {
+            block,
+            lo,
+            src,
+            density,
+            cells,
+        })
+    })
+}
+
+/// [`fill_block_with`] as a lane task: sixteen candidates at a time in the
+/// AVX-512F instance (compiled for it by `Width::dispatch`), four otherwise.
+struct FillBlock<'a, const DENSITY: bool> {
+    block: &'a mut Block,
+    lo: usize,
+    src: &'a Sources<'a>,
+    density: BlockDensity<'a>,
+    cells: &'a mut Cells,
+}
+
+impl<const DENSITY: bool> PerLanes for FillBlock<'_, DENSITY> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: Real>(self) {
+        let FillBlock {
+            block,
+            lo,
+            src,
+            density,
+            cells,
+        } = self;
+        if L::AVX512 {
+            fill_block_with::<DENSITY, true>(block, lo, src, density, cells)
+        } else {
+            fill_block_with::<DENSITY, false>(block, lo, src, density, cells)
+        }
+    }
 }
 
 /// The sixteen-lane search's gathered candidates of the current cell: fluid and
@@ -414,19 +446,6 @@ struct Cells {
     fluid: crate::search_avx512::CellCandidates,
     #[cfg(target_arch = "x86_64")]
     boundary: crate::search_avx512::CellCandidates,
-}
-
-/// [`fill_block_with`] compiled for AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn fill_block_avx512<const DENSITY: bool>(
-    block: &mut Block,
-    lo: usize,
-    src: &Sources<'_>,
-    density: BlockDensity<'_>,
-    cells: &mut Cells,
-) {
-    fill_block_with::<DENSITY, true>(block, lo, src, density, cells)
 }
 
 /// The body of [`fill_block`], with the candidates tested four (`WIDE` false)
@@ -492,8 +511,8 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
             #[cfg(target_arch = "x86_64")]
             if WIDE {
                 let psi = density.as_ref().map(|d| d.2);
-                // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
-                // which runs only where the CPU has AVX-512F.
+                // SAFETY: WIDE is instantiated only by `FillBlock::run` for
+                // `L::AVX512`, which runs only where the CPU has AVX-512F.
                 unsafe {
                     cells.fluid.fill(x, &fr[..nf], None);
                     cells.boundary.fill(xb, &br[..nbr], psi);
@@ -518,8 +537,8 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
             use crate::search_avx512::{CellCandidates, collect_cell16};
             let me_at = CellCandidates::position(&fr[..nf], me);
             let weighted = density.is_some();
-            // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
-            // which runs only where the CPU has AVX-512F.
+            // SAFETY: WIDE is instantiated only by `FillBlock::run` for
+            // `L::AVX512`, which runs only where the CPU has AVX-512F.
             unsafe {
                 collect_cell16::<DENSITY>(
                     xi,
@@ -584,8 +603,8 @@ fn fill_block_with<const DENSITY: bool, const WIDE: bool>(
         if DENSITY && let Some((_, mass, _, rho)) = density.as_mut() {
             #[cfg(target_arch = "x86_64")]
             if WIDE {
-                // SAFETY: WIDE is instantiated only inside `fill_block_avx512`,
-                // which runs only where the CPU has AVX-512F.
+                // SAFETY: WIDE is instantiated only by `FillBlock::run` for
+                // `L::AVX512`, which runs only where the CPU has AVX-512F.
                 unsafe {
                     sum_f.scalar += crate::search_avx512::reduce16(sum_f.wide);
                     sum_b.scalar += crate::search_avx512::reduce16(sum_b.wide);

@@ -47,6 +47,7 @@ binary!(Div, div, _mm512_div_ps);
 
 impl Real for F32x16 {
     const WIDTH: usize = 16;
+    const AVX512: bool = true;
     type Mask = __mmask16;
     type Index = Index16;
 

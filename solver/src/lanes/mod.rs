@@ -16,7 +16,8 @@
 //! The neighbour search (`neighbours.rs`, `search_avx512.rs`) stays written
 //! per width: it writes bit lists from comparison masks and transposes
 //! points on load, which the operations here do not express, and it calls
-//! the generic kernel for its density sums.
+//! the generic kernel for its density sums. It is dispatched here too, and
+//! picks its sixteen-lane form by [`Real::AVX512`].
 
 use std::ops::{Add, Div, Mul, Sub};
 
@@ -44,6 +45,10 @@ pub trait Real:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
 {
     const WIDTH: usize;
+    /// Whether this instance runs only inside code compiled for AVX-512F (the
+    /// sixteen hardware lanes): code written per width (the neighbour search)
+    /// may then call AVX-512F intrinsics.
+    const AVX512: bool = false;
     /// Which lanes pass a comparison, or hold a neighbour.
     type Mask: Copy;
     /// Up to `WIDTH` indices into per-particle arrays, with the array length
@@ -245,11 +250,6 @@ impl Width {
             Kind::Four => 4,
             Kind::Sixteen => 16,
         }
-    }
-
-    /// Whether these are the sixteen AVX-512F lanes.
-    pub fn is_sixteen(self) -> bool {
-        self.0 == Kind::Sixteen
     }
 
     /// Runs `task` with these lanes.
