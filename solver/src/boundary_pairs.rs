@@ -14,6 +14,56 @@ use crate::kernel::Kernel;
 use crate::lanes::{Real, V3};
 use crate::neighbours::Hits;
 
+/// The boundary pressure model a scene chooses (`physics.boundary_pressure`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BoundaryModel {
+    /// Akinci et al. 2012 (`"akinci"`): the sample takes the particle's
+    /// pressure, eq. 10 with its single pressure factor.
+    Akinci2012,
+    /// Adami, Hu & Adams 2012 (`"extrapolated"`, the default): each sample's
+    /// pressure extrapolated from the fluid (their eq. 27), with the normal
+    /// damping that goes with it, of viscosity nu = alpha c0 dx 2 (d + 2)
+    /// (`physics.boundary_damping` = alpha).
+    Adami2012 { damping: f32 },
+}
+
+impl BoundaryModel {
+    pub fn from_scene(scene: &common::scene::Scene, c0: f32) -> Self {
+        match scene.physics.boundary_pressure {
+            common::scene::BoundaryPressure::Akinci => BoundaryModel::Akinci2012,
+            common::scene::BoundaryPressure::Extrapolated => BoundaryModel::Adami2012 {
+                // 2 (d + 2) = 10 in three dimensions.
+                damping: scene.physics.boundary_damping as f32 * c0 * scene.spacing as f32 * 10.0,
+            },
+        }
+    }
+
+    /// The model as the summary and `wcsph check` name it, with its scene key.
+    pub fn describe(&self) -> String {
+        match *self {
+            BoundaryModel::Akinci2012 => {
+                "Akinci 2012 (physics.boundary_pressure = \"akinci\")".to_string()
+            }
+            BoundaryModel::Adami2012 { damping } => format!(
+                "Adami 2012 (physics.boundary_pressure = \"extrapolated\"), normal damping nu = {damping:.3e} m^2/s"
+            ),
+        }
+    }
+
+    /// Whether the samples carry an extrapolated pressure.
+    pub fn extrapolates(&self) -> bool {
+        matches!(self, BoundaryModel::Adami2012 { .. })
+    }
+
+    /// The normal damping's viscosity nu, m^2/s (0: none).
+    pub fn damping(&self) -> f32 {
+        match *self {
+            BoundaryModel::Adami2012 { damping } => damping,
+            BoundaryModel::Akinci2012 => 0.0,
+        }
+    }
+}
+
 /// What the boundary terms read besides the particle.
 pub struct BoundaryInputs<'a> {
     pub b: &'a BoundarySet,

@@ -62,8 +62,9 @@ pub enum PairTerm {
 pub trait Effect: Send + Sync {
     /// Name as it appears in statistics (`viscosity`, ...).
     fn name(&self) -> &'static str;
-    /// Adds this effect's acceleration to `a` (indexed like the fluid) in a pass of its own.
-    fn apply(&self, view: &StepView, a: &mut [Vec3]);
+    /// Adds this effect's acceleration to `a` (indexed like the fluid) in a pass
+    /// of its own; the effect keeps its scratch in `self`.
+    fn apply(&mut self, view: &StepView, a: &mut [Vec3]);
     /// The pairwise term, for effects the pressure pass evaluates instead of `apply`.
     fn pair_term(&self) -> Option<PairTerm> {
         None

@@ -6,8 +6,6 @@
 //!   a_i = -gamma sum_j K_ij [ m_j C(|x_ij|) x_ij / |x_ij| + (n_i - n_j) ]   (eqs. 1-4, over m_i)
 //! with h the support radius.
 
-use std::sync::Mutex;
-
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -22,7 +20,7 @@ pub struct SurfaceTension {
     /// 32 / (pi h^9).
     c_norm: f32,
     /// The normals of one step (sized to the fluid on first use).
-    normals: Mutex<Vec<Vec3>>,
+    normals: Vec<Vec3>,
 }
 
 impl SurfaceTension {
@@ -32,7 +30,7 @@ impl SurfaceTension {
             gamma,
             h,
             c_norm: 32.0 / (std::f32::consts::PI * h.powi(9)),
-            normals: Mutex::new(Vec::new()),
+            normals: Vec::new(),
         }
     }
 
@@ -58,13 +56,14 @@ impl Effect for SurfaceTension {
         "surface tension"
     }
 
-    fn apply(&self, view: &StepView, a: &mut [Vec3]) {
+    fn apply(&mut self, view: &StepView, a: &mut [Vec3]) {
         let f = view.fluid;
         let (x, rho, m) = (&f.x, &f.rho, f.mass);
-        let mut normals = self.normals.lock().unwrap_or_else(|e| e.into_inner());
-        normals.resize(a.len(), Vec3::ZERO);
+        // The scratch taken out for the pass, so that the passes read `self`.
+        let mut scratch = std::mem::take(&mut self.normals);
+        scratch.resize(a.len(), Vec3::ZERO);
         // Eq. 5: the (unnormalised) surface normals.
-        normals
+        scratch
             .par_chunks_mut(BLOCK)
             .enumerate()
             .for_each(|(blk, n_blk)| {
@@ -80,7 +79,7 @@ impl Effect for SurfaceTension {
                     *n = sum * self.h;
                 }
             });
-        let normals: &[Vec3] = &normals;
+        let normals: &[Vec3] = &scratch;
         let k_num = 2.0 * view.rest_density;
         a.par_chunks_mut(BLOCK)
             .enumerate()
@@ -104,5 +103,6 @@ impl Effect for SurfaceTension {
                     *ai -= sum * self.gamma;
                 }
             });
+        self.normals = scratch;
     }
 }

@@ -72,7 +72,7 @@ impl Effect for Viscosity {
 
     /// The same terms as the pressure pass sums, one lane at a time, as a pass
     /// of its own (for tests).
-    fn apply(&self, view: &StepView, a: &mut [Vec3]) {
+    fn apply(&mut self, view: &StepView, a: &mut [Vec3]) {
         let f = view.fluid;
         let b = view.boundary;
         let (x, v, rho, m) = (&f.x, &f.v, &f.rho, f.mass);

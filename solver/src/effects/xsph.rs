@@ -5,8 +5,6 @@
 //! that the integrator stays one pass. Each pair's terms are equal and opposite
 //! (equal masses, symmetric rho_ij and W), so total momentum is unchanged.
 
-use std::sync::Mutex;
-
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -17,14 +15,14 @@ pub struct Xsph {
     /// Monaghan's epsilon, in [0, 1]; 0.5 is usual.
     pub epsilon: f32,
     /// The corrections of one step (sized to the fluid on first use).
-    correction: Mutex<Vec<Vec3>>,
+    correction: Vec<Vec3>,
 }
 
 impl Xsph {
     pub fn new(epsilon: f32) -> Self {
         Self {
             epsilon,
-            correction: Mutex::new(Vec::new()),
+            correction: Vec::new(),
         }
     }
 }
@@ -38,7 +36,7 @@ impl Effect for Xsph {
         Stage::VelocityFilter
     }
 
-    fn apply(&self, view: &StepView, a: &mut [Vec3]) {
+    fn apply(&mut self, view: &StepView, a: &mut [Vec3]) {
         let dt = view.dt;
         if dt <= 0.0 || self.epsilon == 0.0 {
             return;
@@ -46,7 +44,7 @@ impl Effect for Xsph {
         let f = view.fluid;
         let (v, rho, m) = (&f.v, &f.rho, f.mass);
         let x = &f.x;
-        let mut correction = self.correction.lock().unwrap_or_else(|e| e.into_inner());
+        let correction = &mut self.correction;
         correction.resize(a.len(), Vec3::ZERO);
         let scale = self.epsilon / dt;
         {

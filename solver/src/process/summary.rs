@@ -31,6 +31,8 @@ pub struct Summary {
     pub pushed_out: u64,
     pub export: Option<(PathBuf, usize)>,
     pub effects: Vec<String>,
+    /// The boundary pressure model, as `BoundaryModel::describe` names it.
+    pub boundary_model: String,
     /// Body names and how they were coupled, when the scene has bodies.
     pub bodies: Option<(Vec<String>, &'static str)>,
     /// Particles added by emitters and removed by sinks, when the scene has any.
@@ -66,6 +68,7 @@ impl Summary {
             leaked: sim.stats.leaked,
             pushed_out: sim.stats.pushed_out,
             export,
+            boundary_model: sim.params.boundary.describe(),
             effects: sim
                 .times
                 .effects
@@ -104,6 +107,7 @@ impl fmt::Display for Summary {
                 self.effects.join(", ")
             }
         )?;
+        writeln!(f, "boundary       {}", self.boundary_model)?;
         if let Some((added, removed)) = self.inflow {
             writeln!(
                 f,

@@ -33,7 +33,8 @@ impl Simulation {
             rest_density: self.params.rho0,
             dt,
         };
-        for (effect, (_, time, runs)) in self.effects.iter().zip(self.times.effects.iter_mut()) {
+        for (effect, (_, time, runs)) in self.effects.iter_mut().zip(self.times.effects.iter_mut())
+        {
             if chosen(effect.as_ref()) {
                 let start = Instant::now();
                 effect.apply(&view, &mut a);

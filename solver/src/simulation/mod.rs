@@ -29,7 +29,7 @@ use common::scene::Scene;
 
 use crate::boundary::BoundarySet;
 use crate::boundary::bodies::Bodies;
-use crate::boundary_pairs::{BoundaryInputs, Particle, boundary_acceleration};
+use crate::boundary_pairs::{BoundaryInputs, BoundaryModel, Particle, boundary_acceleration};
 use crate::coupling::{InProcess, RigidLink};
 use crate::effects::density_diffusion::DensityDiffusion;
 use crate::effects::{
@@ -272,7 +272,7 @@ impl Simulation {
                 false,
             )));
         }
-        if self.params.extrapolate_boundary_pressure {
+        if self.params.boundary.extrapolates() {
             self.extrapolate_boundary_pressure();
         }
         let t2 = Instant::now();

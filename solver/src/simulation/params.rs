@@ -15,10 +15,8 @@ pub struct Params {
     /// Exponent k2 of eq. (6).
     pub gamma: f32,
     pub clamp_negative_pressure: bool,
-    /// Boundary samples take pressures extrapolated from the fluid (else Akinci's single term).
-    pub extrapolate_boundary_pressure: bool,
-    /// alpha of the normal damping that goes with the extrapolated boundary pressure.
-    pub boundary_damping: f32,
+    /// The boundary pressure model (`physics.boundary_pressure`).
+    pub boundary: BoundaryModel,
     /// Particle spacing, m.
     pub spacing: f32,
     pub cfl: f32,
@@ -41,9 +39,7 @@ impl Params {
             k1: rho0 * c0 * c0 / gamma,
             gamma,
             clamp_negative_pressure: scene.physics.clamp_negative_pressure,
-            extrapolate_boundary_pressure: scene.physics.boundary_pressure
-                == common::scene::BoundaryPressure::Extrapolated,
-            boundary_damping: scene.physics.boundary_damping as f32,
+            boundary: BoundaryModel::from_scene(scene, c0),
             spacing: scene.spacing as f32,
             cfl: scene.physics.cfl as f32,
             fixed_dt: scene.physics.dt.map(|d| d as f32),

@@ -47,7 +47,7 @@ impl Simulation {
         // water (9.48 rad/s of 10) and damped waves; the full pair term v_ib . x_ib
         // turned sliding into normal forces (docs/reliability.md).
         let damping = if extrapolated {
-            params.boundary_damping * params.c0 * params.spacing * 10.0
+            params.boundary.damping()
         } else {
             0.0
         };
