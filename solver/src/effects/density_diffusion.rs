@@ -43,10 +43,6 @@ impl DensityDiffusion {
         }
     }
 
-    pub fn name(&self) -> &'static str {
-        "density_diffusion"
-    }
-
     /// One neighbour's share of sum_j psi_ij . grad_i W_ij (m_j / rho_j), before the
     /// factor [`Self::scale`]; `x_ij = x_i - x_j`, `grad = grad_i W_ij`.
     #[inline(always)]
@@ -62,6 +58,24 @@ impl DensityDiffusion {
     pub fn scale(&self) -> f32 {
         self.delta_h_c0
     }
+}
+
+/// A term of the continuity pass (`Stage::DensityRate`): the step hands it to
+/// that pass through [`Effect::density_term`], and never calls `apply`.
+impl super::Effect for DensityDiffusion {
+    fn name(&self) -> &'static str {
+        "density_diffusion"
+    }
+
+    fn stage(&self) -> super::Stage {
+        super::Stage::DensityRate
+    }
+
+    fn density_term(&self) -> Option<&DensityDiffusion> {
+        Some(self)
+    }
+
+    fn apply(&mut self, _view: &super::StepView, _a: &mut [glam::Vec3]) {}
 }
 
 #[cfg(test)]

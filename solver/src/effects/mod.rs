@@ -36,6 +36,9 @@ pub enum Stage {
     /// After the time step is chosen: it filters the velocity the step ends with
     /// (through an acceleration over dt), e.g. XSPH.
     VelocityFilter,
+    /// A term of the density's rate in the continuity pass (step 2), e.g.
+    /// density diffusion ([`Effect::density_term`]).
+    DensityRate,
 }
 
 /// Coefficients of the viscosity term of eq. (9), evaluated pairwise inside the
@@ -56,9 +59,11 @@ pub enum PairTerm {
     Viscosity(ViscosityTerm),
 }
 
-/// A non-pressure effect: it adds an acceleration, either in a pass of its own
-/// ([`Effect::apply`]) or as a pairwise term fused into the pressure pass
-/// ([`Effect::pair_term`]), which saves a traversal of the neighbour lists.
+/// A non-pressure effect, with the hooks the step calls it by: an acceleration
+/// in a pass of its own ([`Effect::apply`], at its [`Effect::stage`]), a pairwise
+/// term fused into the pressure pass ([`Effect::pair_term`], which saves a
+/// traversal of the neighbour lists), or a term of the continuity equation's
+/// density rate ([`Effect::density_term`]).
 pub trait Effect: Send + Sync {
     /// Name as it appears in statistics (`viscosity`, ...).
     fn name(&self) -> &'static str;
@@ -67,6 +72,10 @@ pub trait Effect: Send + Sync {
     fn apply(&mut self, view: &StepView, a: &mut [Vec3]);
     /// The pairwise term, for effects the pressure pass evaluates instead of `apply`.
     fn pair_term(&self) -> Option<PairTerm> {
+        None
+    }
+    /// The density-rate term, for effects the continuity pass evaluates.
+    fn density_term(&self) -> Option<&density_diffusion::DensityDiffusion> {
         None
     }
     /// When in the step it runs.
@@ -81,7 +90,7 @@ pub trait Effect: Send + Sync {
 
 /// Density diffusion, when the scene switches it on (a term of the continuity
 /// equation, evaluated in that pass rather than as an acceleration).
-pub fn density_diffusion_for(scene: &Scene) -> Option<density_diffusion::DensityDiffusion> {
+fn density_diffusion_for(scene: &Scene) -> Option<density_diffusion::DensityDiffusion> {
     let d = scene.effects.density_diffusion.as_ref()?;
     if d.delta <= 0.0 || scene.physics.density != common::scene::DensityMethod::Continuity {
         return None;
@@ -120,6 +129,9 @@ pub fn effects_for(scene: &Scene) -> Vec<Box<dyn Effect>> {
         && x.epsilon > 0.0
     {
         effects.push(Box::new(xsph::Xsph::new(x.epsilon as f32)));
+    }
+    if let Some(d) = density_diffusion_for(scene) {
+        effects.push(Box::new(d));
     }
     effects
 }

@@ -44,6 +44,7 @@ impl Simulation {
         if !self.params.continuity {
             return self.compute_density_pressure();
         }
+        let diffusion = self.effects.iter().position(|e| e.density_term().is_some());
         let errors = crate::continuity::advance_density(
             self.last_dt,
             &mut self.fluid,
@@ -51,12 +52,10 @@ impl Simulation {
             &self.neighbours,
             &self.kernel,
             &self.params,
-            self.density_diffusion.as_ref(),
+            diffusion.and_then(|k| self.effects[k].density_term()),
         );
-        if self.density_diffusion.is_some()
-            && let Some(entry) = self.times.effects.last_mut()
-        {
-            entry.2 += 1;
+        if let Some(k) = diffusion {
+            self.times.effects[k].2 += 1;
         }
         errors
     }

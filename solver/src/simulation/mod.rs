@@ -31,10 +31,7 @@ use crate::boundary::BoundarySet;
 use crate::boundary::bodies::Bodies;
 use crate::boundary_pairs::{BoundaryInputs, BoundaryModel, Particle, boundary_acceleration};
 use crate::coupling::{InProcess, RigidLink};
-use crate::effects::density_diffusion::DensityDiffusion;
-use crate::effects::{
-    Effect, PairTerm, Stage, StepView, ViscosityTerm, density_diffusion_for, effects_for,
-};
+use crate::effects::{Effect, PairTerm, Stage, StepView, ViscosityTerm, effects_for};
 use crate::extrapolation::{FluidState, extrapolate_boundary_pressure};
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
 use crate::fluid_pairs::{BATCH, PairInputs, pair_sums};
@@ -70,8 +67,6 @@ pub struct Simulation {
     pub boundary: BoundarySet,
     pub neighbours: NeighbourLists,
     pub effects: Vec<Box<dyn Effect>>,
-    /// Density diffusion (delta-SPH), a term of the continuity pass, when switched on.
-    pub density_diffusion: Option<DensityDiffusion>,
     grid: Grid,
     cell: Vec<u32>,
     perm: Vec<u32>,
@@ -160,13 +155,10 @@ impl Simulation {
             }
         }
         let effects = effects_for(scene);
-        let density_diffusion = density_diffusion_for(scene);
         let times = PhaseTimes {
             effects: effects
                 .iter()
-                .map(|e| e.name())
-                .chain(density_diffusion.as_ref().map(|d| d.name()))
-                .map(|name| (name, Duration::ZERO, 0))
+                .map(|e| (e.name(), Duration::ZERO, 0))
                 .collect(),
             ..Default::default()
         };
@@ -179,7 +171,6 @@ impl Simulation {
             boundary,
             neighbours: NeighbourLists::default(),
             effects,
-            density_diffusion,
             grid,
             cell: Vec::with_capacity(n + extra),
             perm: Vec::with_capacity(n + extra),

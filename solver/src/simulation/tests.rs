@@ -110,7 +110,7 @@ fn density_diffusion_runs_only_with_the_continuity_equation_and_when_switched_on
     let mut scene = crate::bench::dam_break_scene(1000);
     scene.effects.viscosity = None;
     let sim = Simulation::new(&scene).unwrap();
-    assert!(sim.density_diffusion.is_none());
+    assert!(sim.effects.iter().all(|e| e.density_term().is_none()));
     assert_eq!(
         sim.fluid.drho.capacity(),
         0,
@@ -119,7 +119,7 @@ fn density_diffusion_runs_only_with_the_continuity_equation_and_when_switched_on
     scene.physics.density = common::scene::DensityMethod::Continuity;
     let mut sim = Simulation::new(&scene).unwrap();
     sim.step(f64::INFINITY).unwrap();
-    assert!(sim.density_diffusion.is_none() && sim.times.effects.is_empty());
+    assert!(sim.effects.is_empty() && sim.times.effects.is_empty());
     scene.effects.density_diffusion = Some(common::scene::DensityDiffusion::default());
     let mut sim = Simulation::new(&scene).unwrap();
     for _ in 0..4 {
