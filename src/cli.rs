@@ -312,6 +312,10 @@ pub struct BenchArgs {
     /// Boundary pressure treatment of the dam break: `extrapolated` (default) or `akinci`.
     #[arg(long, default_value = "extrapolated", value_parser = ["extrapolated", "akinci"])]
     pub boundary_pressure: String,
+    /// Also write the results to FILE as a Markdown page (the CPU, the date, the
+    /// command, and a table with the phase shares), replacing it atomically.
+    #[arg(long, value_name = "FILE")]
+    pub markdown: Option<PathBuf>,
     /// Instead, benchmark the coupling: the dam break of about N particles with one
     /// free box, coupled across processes and in one process, and the exchange's round trip.
     #[arg(long, value_name = "N")]

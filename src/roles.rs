@@ -410,6 +410,27 @@ fn bench_render(target: usize, args: &BenchArgs) -> Result<(), String> {
 }
 
 pub fn bench(args: BenchArgs) -> ExitCode {
+    if let Some(path) = &args.markdown {
+        if args.stall.is_some() || args.render.is_some() || args.coupling.is_some() {
+            eprintln!(
+                "error: --markdown writes the solver benchmark's page; drop it, or drop \
+                 --coupling, --render and --stall"
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+        // Checked before minutes of measuring, not after.
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(dir) = dir
+            && !dir.is_dir()
+        {
+            eprintln!(
+                "error: --markdown {}: the folder {} does not exist; create it or name another",
+                path.display(),
+                dir.display()
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    }
     if let Some(target) = args.stall {
         return match bench_stall(target, &args) {
             Ok(()) => ExitCode::SUCCESS,
@@ -448,6 +469,7 @@ pub fn bench(args: BenchArgs) -> ExitCode {
         args.steps,
         args.repeat as usize,
         boundary_pressure,
+        args.markdown.as_deref(),
     ) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

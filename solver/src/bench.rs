@@ -205,6 +205,7 @@ pub fn run(
     steps: u64,
     repeat: usize,
     boundary_pressure: BoundaryPressure,
+    markdown: Option<&std::path::Path>,
 ) -> Result<(), String> {
     println!(
         "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on, boundary pressure {boundary_pressure:?}), {steps} steps after 20 warm-up steps, best of {repeat}"
@@ -222,6 +223,7 @@ pub fn run(
         "peak B/p"
     );
     let mut per_step = Vec::new();
+    let mut rows: Vec<(BenchResult, Option<f64>)> = Vec::new();
     for &size in sizes {
         for &th in threads {
             let mut best: Option<BenchResult> = None;
@@ -256,6 +258,7 @@ pub fn run(
                 peak.map_or("n/a".to_string(), |b| format!("{b:.0}"))
             );
             per_step.push((r.fluid, th, ns));
+            rows.push((r, peak));
         }
     }
     println!(
@@ -268,18 +271,105 @@ pub fn run(
         "phase shares: of the measured steps' wall time; each stretch of the step in one phase, \
          untimed: what lies outside them (the loop around the step)"
     );
+    let mut scaling = Vec::new();
     for &th in threads {
         let runs: Vec<_> = per_step.iter().filter(|r| r.1 == th).collect();
         if let (Some(first), Some(last)) = (runs.first(), runs.last())
             && runs.len() > 1
         {
-            println!(
+            let line = format!(
                 "scaling, {th} thread(s): time per particle-step at {} is {:.2}x that at {}",
                 last.0,
                 last.2 / first.2,
                 first.0
             );
+            println!("{line}");
+            scaling.push(line);
         }
     }
+    if let Some(path) = markdown {
+        let title = format!(
+            "dam break (column a x 2a x a, tank 5a x 3a x a, viscosity on, boundary pressure \
+             {boundary_pressure:?}), {steps} steps after 20 warm-up steps, best of {repeat}"
+        );
+        let page = markdown_page(&title, &rows, &scaling);
+        crate::export::atomic::write(path, page.as_bytes())
+            .map_err(|e| crate::export::atomic::explain(path, &e))?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
+}
+
+/// The results as a Markdown page: the host, the date, the command, and a
+/// table with the phase shares (`wcsph bench --markdown FILE`).
+fn markdown_page(title: &str, rows: &[(BenchResult, Option<f64>)], scaling: &[String]) -> String {
+    use std::fmt::Write;
+    let command: Vec<String> = std::env::args().skip(1).collect();
+    let mut out = String::new();
+    let _ = writeln!(out, "# Solver benchmark\n");
+    let _ = writeln!(
+        out,
+        "Written by `wcsph {}` on {}.\n",
+        command.join(" "),
+        utc_now()
+    );
+    let _ = writeln!(out, "- {}", machine());
+    let _ = writeln!(out, "- {title}\n");
+    let _ = writeln!(
+        out,
+        "| fluid particles | boundary samples | threads | M particle-steps/s | ns per particle-step | solver heap bytes/particle | peak RSS rise bytes/particle | phase shares |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    for (r, peak) in rows {
+        let shares = r
+            .shares
+            .iter()
+            .map(|(n, s)| format!("{n} {:.0} %", 100.0 * s))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {:.3} | {:.1} | {:.0} | {} | {shares} |",
+            r.fluid,
+            r.boundary,
+            r.threads,
+            r.particle_steps_per_second() / 1e6,
+            1e9 / r.particle_steps_per_second(),
+            r.heap_bytes_per_particle,
+            peak.map_or("n/a".to_string(), |b| format!("{b:.0}")),
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nPhase shares are of the measured steps' wall time; each stretch of the step \
+         is in one phase, and `untimed` is what lies outside them. Hosts differ 3-5x and \
+         drift within minutes: compare builds only alternated in the same minutes."
+    );
+    for line in scaling {
+        let _ = writeln!(out, "\n{}", line[..1].to_uppercase() + &line[1..]);
+    }
+    out
+}
+
+/// The current UTC date and time, `YYYY-MM-DD HH:MM UTC` (civil from days,
+/// after Hinnant's algorithm).
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + (m <= 2) as i64;
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02} UTC",
+        rem / 3600,
+        rem % 3600 / 60
+    )
 }

@@ -519,3 +519,72 @@ fn a_time_step_at_the_acoustic_bound_stays_stable() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
 }
+
+/// `wcsph bench --markdown` writes a page with the host, the date, the command
+/// and a row per size and thread count, whose phase shares account for the
+/// steps' wall time (the phases are disjoint: they sum to at most 100 %, and
+/// leave out only the loop around the step; each share is rounded to 1 %).
+#[test]
+fn the_benchmark_writes_its_markdown_page() {
+    let dir = temp_dir("bench-markdown");
+    let page = dir.join("bench.md");
+    let p = page.to_str().unwrap();
+    let args = [
+        "bench",
+        "--sizes",
+        "2000,4000",
+        "--threads",
+        "1,2",
+        "--steps",
+        "3",
+        "--repeat",
+        "1",
+        "--markdown",
+        p,
+    ];
+    let out = wcsph().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        text.contains("machine: ") && text.contains("logical CPUs"),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("`wcsph {}`", args.join(" "))),
+        "{text}"
+    );
+    assert!(text.contains(" UTC."), "no date: {text}");
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.as_bytes()[2].is_ascii_digit())
+        .collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    for row in rows {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let rate: f64 = cells[4].parse().unwrap();
+        assert!(rate > 0.0, "{row}");
+        let total: f64 = cells[8]
+            .split(", ")
+            .map(|s| s.rsplit(' ').nth(1).unwrap().parse::<f64>().unwrap())
+            .sum();
+        let entries = cells[8].split(", ").count() as f64;
+        assert!(
+            (100.0 - 0.5 * entries..=100.0 + 0.5 * entries).contains(&total),
+            "shares sum to {total} %: {row}"
+        );
+    }
+    // Flags it does not go with, and a folder that does not exist, before any measuring.
+    fails_as_bad_input(
+        &["bench", "--render", "100", "--markdown", p],
+        "--markdown writes the solver benchmark's page",
+    );
+    let missing = dir.join("no-such-folder").join("bench.md");
+    fails_as_bad_input(
+        &["bench", "--markdown", missing.to_str().unwrap()],
+        "does not exist",
+    );
+}
