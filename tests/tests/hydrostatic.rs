@@ -26,14 +26,34 @@ struct Sums {
     frames: usize,
 }
 
-#[test]
-fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
+/// What the one run of the shipped tank (spacing 0.02, 2 s) that both tests
+/// read measured.
+struct Run {
+    sums: Sums,
+    /// The load on the tank at every 0.05 s frame after 1.0 s up to 1.5 s, N.
+    loads: Vec<f64>,
+    weight: f64,
+    /// Fluid particles at the start and at the end.
+    counts: (usize, usize),
+    /// Kinetic energy at the end, J.
+    kinetic: f64,
+    rho0: f64,
+}
+
+/// The run, made once for both tests (the first to ask waits for it).
+fn run() -> &'static Run {
+    static RUN: std::sync::OnceLock<Run> = std::sync::OnceLock::new();
+    RUN.get_or_init(settle)
+}
+
+fn settle() -> Run {
     let scene = scene("hydrostatic", &["spacing=0.02", "output.duration=2.0"]);
     let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
     let n0 = sim.fluid.len();
     let rho0 = scene.physics.rest_density;
     let g = 9.81;
     let dx = scene.spacing;
+    let mut loads = Vec::new();
     // Interior: more than one support radius (two spacings, plus half a spacing
     // for the particle) from the side walls, and whole layers at least two
     // spacings above the floor and below the free surface, where the kernel is
@@ -43,6 +63,9 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
     let wall_gap = 2.5 * dx;
     let mut sums = Sums::default();
     run_frames(&mut sim, 20.0, scene.output.duration, |sim| {
+        if sim.t > 1.0 + 1e-9 && sim.t < 1.5 + 1e-9 {
+            loads.push(-sim.boundary_force[0].y); // the fluid pushes the tank down
+        }
         if sim.t < SETTLED - 1e-9 {
             return;
         }
@@ -74,11 +97,30 @@ fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
             }
         }
     });
-    assert_eq!(sim.fluid.len(), n0, "particle count is conserved");
+    Run {
+        sums,
+        loads,
+        weight: sim.fluid.mass as f64 * sim.fluid.len() as f64 * g,
+        counts: (n0, sim.fluid.len()),
+        kinetic: sim.kinetic_energy(),
+        rho0,
+    }
+}
+
+#[test]
+fn settled_tank_has_hydrostatic_pressure_and_comes_to_rest() {
+    let Run {
+        sums,
+        counts,
+        kinetic: ke,
+        rho0,
+        ..
+    } = run();
+    let (rho0, ke, g) = (*rho0, *ke, 9.81);
+    assert_eq!(counts.0, counts.1, "particle count is conserved");
 
     let volume = 0.2 * 0.2 * 0.2;
     let h0 = 0.2;
-    let ke = sim.kinetic_energy();
     let scale = rho0 * g * h0 * volume;
     assert!(
         ke < 1e-4 * scale,
@@ -128,17 +170,11 @@ fn the_tank_carries_the_weight_of_the_water() {
     // The reaction force on the tank (Akinci 2012) balances the fluid's weight once
     // settled. The load of a single step swings by up to 18 % with the tank's
     // acoustic oscillation (at 1.5 s it read 79.0-82.9 N against 78.5 N, moved by
-    // float roundings alone), so its mean over the last half second, many periods
-    // of that oscillation, is checked: within 2 % (measured 0.03-0.04 %).
-    let scene = scene("hydrostatic", &["spacing=0.02", "output.duration=1.5"]);
-    let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
-    let mut loads = Vec::new();
-    run_frames(&mut sim, 100.0, scene.output.duration, |s| {
-        if s.t > 1.0 + 1e-9 {
-            loads.push(-s.boundary_force[0].y); // the fluid pushes the tank down
-        }
-    });
-    let weight = sim.fluid.mass as f64 * sim.fluid.len() as f64 * 9.81;
+    // float roundings alone), so its mean over the half second after 1.0 s, many
+    // periods of that oscillation, is checked: within 2 % (measured -0.09 % from
+    // the run's ten frames in it, 0.05 s apart).
+    let Run { loads, weight, .. } = run();
+    let weight = *weight;
     let mean = loads.iter().sum::<f64>() / loads.len() as f64;
     let (lo, hi) = loads
         .iter()
