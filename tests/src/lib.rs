@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use common::scene::{Override, Scene, load_scene};
 use solver::simulation::Simulation;
 
+pub mod builder;
 pub mod reference;
 mod runs;
+pub use builder::SceneBuilder;
 pub use runs::{Pose, frame_count, read_bodies, read_frame, run_scene};
 
 /// The repository root.

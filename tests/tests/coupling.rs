@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wcsph_tests::{Pose, read_bodies, root, run_scene, temp_dir, wcsph_bin};
+use wcsph_tests::{Pose, SceneBuilder, read_bodies, root, run_scene, temp_dir, wcsph_bin};
 
 /// A tank of still water `depth` deep, `size` = [x, z] wide, 0.01 m spacing, with `bodies`.
 fn tank(size: [f64; 2], depth: f64, duration: f64, bodies: &str) -> String {
@@ -347,38 +347,17 @@ fn the_momentum_a_dam_break_gives_a_free_box_is_what_the_exchanged_forces_say() 
     // In one process (the transport is shown above to change nothing), so that the
     // forces of every step can be summed. The box floats freely (no floor contact
     // along x: frictionless), the surge pushes it along +x.
-    let text = r#"
-spacing = 0.01
-[domain]
-min = [-0.03, -0.03, -0.03]
-max = [0.63, 0.33, 0.09]
-[physics]
-max_speed = 2.5
-[effects.viscosity]
-fluid = 1e-3
-boundary = 1e-3
-[[fluid]]
-shape = "box"
-min = [0.0, 0.0, 0.0]
-max = [0.15, 0.25, 0.06]
-[[fluid]]
-shape = "box"
-min = [0.15, 0.0, 0.0]
-max = [0.6, 0.05, 0.06]
-[[boundary]]
-shape = "tank"
-min = [0.0, 0.0, 0.0]
-max = [0.6, 0.3, 0.06]
-[[body]]
-shape = "box"
-size = [0.06, 0.04, 0.04]
-density = 500.0
-friction = 0.0
-position = [0.3, 0.06, 0.03]
-locked = ["z", "rx", "ry"]
-"#;
-    let scene = common::scene::parse_scene(text, Path::new("dam_break_box.toml"), &[])
-        .unwrap_or_else(|e| panic!("{e}"));
+    let scene = SceneBuilder::in_tank(0.01, [0.6, 0.3, 0.06])
+        .name("dam_break_box")
+        .max_speed(2.5)
+        .viscosity(1e-3, Some(1e-3))
+        .fluid_box([0.0; 3], [0.15, 0.25, 0.06])
+        .fluid_box([0.15, 0.0, 0.0], [0.6, 0.05, 0.06])
+        .body_box([0.06, 0.04, 0.04], 500.0, [0.3, 0.06, 0.03], |b| {
+            b.friction = 0.0;
+            b.locked = ["z", "rx", "ry"].map(String::from).to_vec();
+        })
+        .build();
     let mut sim = solver::simulation::Simulation::new(&scene).unwrap();
     let m = 500.0 * 0.06 * 0.04 * 0.04;
     let v0 = sim.bodies.as_ref().unwrap().body_states()[0].linvel[0] as f64;
@@ -479,38 +458,16 @@ fn floating_boxes_settle_to_their_archimedes_draft() {
     // term gives -7 to -8 % (the fluid compresses against the body).
     let h = 0.12;
     let scene_for = |s: f64| {
-        format!(
-            r#"
-spacing = 0.01
-[domain]
-min = [-0.03, -0.03, -0.03]
-max = [0.43, 0.48, 0.09]
-[physics]
-max_speed = 1.0
-[effects.viscosity]
-fluid = 2e-3
-boundary = 1e-3
-[[fluid]]
-shape = "box"
-min = [0.0, 0.0, 0.0]
-max = [0.4, 0.22, 0.06]
-[[boundary]]
-shape = "tank"
-min = [0.0, 0.0, 0.0]
-max = [0.4, 0.45, 0.06]
-[[body]]
-shape = "box"
-size = [0.2, {h}, 0.06]
-density = {density}
-friction = 0.0
-position = [0.2, 0.25, 0.03]
-locked = ["z", "rx", "ry"]
-[output]
-duration = 2.5
-fps = 20
-"#,
-            density = 1000.0 * s
-        )
+        SceneBuilder::in_tank(0.01, [0.4, 0.45, 0.06])
+            .max_speed(1.0)
+            .viscosity(2e-3, Some(1e-3))
+            .fluid_box([0.0; 3], [0.4, 0.22, 0.06])
+            .body_box([0.2, h, 0.06], 1000.0 * s, [0.2, 0.25, 0.03], |b| {
+                b.friction = 0.0;
+                b.locked = ["z", "rx", "ry"].map(String::from).to_vec();
+            })
+            .output(2.5, 20.0)
+            .toml()
     };
     // Both runs at once (one core each).
     let outs: Vec<(f64, PathBuf)> = std::thread::scope(|scope| {
