@@ -86,7 +86,7 @@ pub fn run<G>(
     let mut round_trips = Vec::new();
     let mut fluid = 0;
     for round in 0..repeat.max(1) {
-        let mut sim = Simulation::new(&scene)?;
+        let mut sim = super::in_process(&scene)?;
         fluid = sim.fluid.len();
         best_in = best_in.min(time_steps(&mut sim, 20, steps)?);
         drop(sim);

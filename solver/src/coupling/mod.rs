@@ -24,6 +24,18 @@ pub trait RigidLink {
     fn describe(&self) -> &'static str;
 }
 
+/// A simulation of `scene` coupled to a rigid world stepped in this process
+/// (a scene without bodies gets none).
+pub fn in_process(scene: &common::scene::Scene) -> Result<crate::simulation::Simulation, String> {
+    let mut sim = crate::simulation::Simulation::new(scene)?;
+    if !scene.body.is_empty() {
+        let world = RigidWorld::new(scene)?;
+        sim.attach(Box::new(InProcess::new(world)))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(sim)
+}
+
 /// The rigid world stepped inside the fluid process: the same code as the rigid
 /// process, without the transport.
 pub struct InProcess {

@@ -88,7 +88,7 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
                 let link = IpcLink::connect(prefix, scene.body.len(), timeout, config.stop)?;
                 sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
             }
-            None if checkpoint.is_some() || resumed.is_some() => {
+            None => {
                 let mut world = rigid::RigidWorld::new(scene)?;
                 if let Some((step, _)) = resumed {
                     world.restore(&crate::checkpoint::read_rigid(&export_dir()?, step)?)?;
@@ -99,7 +99,6 @@ pub fn run_scene(scene: &Scene, config: RunConfig) -> Result<(Summary, Ending), 
                 }
                 sim.attach(Box::new(link)).map_err(|e| e.to_string())?;
             }
-            None => {}
         }
     }
     let setup_time = setup.elapsed();

@@ -41,8 +41,16 @@ impl Simulation {
     /// Sums the reactions on each body into a force and a torque about its centre of
     /// mass, and sends them for the interval `dt`.
     pub(super) fn send_body_forces(&mut self, dt: f32) -> Result<(), StepError> {
-        let (Some(bodies), Some(link)) = (self.bodies.as_ref(), self.link.as_mut()) else {
+        // Moving walls alone need no rigid side.
+        let Some(bodies) = self.bodies.as_ref().filter(|b| !b.is_empty()) else {
             return Ok(());
+        };
+        let Some(link) = self.link.as_mut() else {
+            return Err(StepError::Coupling(
+                "the scene has bodies, but no rigid side is attached: attach one \
+                 (Simulation::attach), or build the simulation with coupling::in_process"
+                    .to_string(),
+            ));
         };
         for (k, out) in self.body_forces.iter_mut().enumerate() {
             let object = bodies.first_object + k;

@@ -30,7 +30,7 @@ use common::scene::Scene;
 use crate::boundary::BoundarySet;
 use crate::boundary::bodies::Bodies;
 use crate::boundary_pairs::{BoundaryInputs, BoundaryModel, Particle, boundary_acceleration};
-use crate::coupling::{InProcess, RigidLink};
+use crate::coupling::RigidLink;
 use crate::effects::{Effect, PairTerm, Stage, StepView, ViscosityTerm, effects_for};
 use crate::extrapolation::{FluidState, extrapolate_boundary_pressure};
 use crate::fluid::{FluidSet, lattice_mass, sample_fluid};
@@ -196,12 +196,8 @@ impl Simulation {
             stats: RunStats::default(),
         };
         sim.fit_sort_buffers();
-        if !scene.body.is_empty() {
-            // The same rapier world in this process until a process link replaces it.
-            let world = rigid::RigidWorld::new(scene)?;
-            sim.attach(Box::new(InProcess::new(world)))
-                .map_err(|e| e.to_string())?;
-        }
+        // The rigid side is handed in (`attach`): the rigid process over
+        // iceoryx2, or a world in this process (`coupling::in_process`).
         // Densities and pressures of the initial state, for the first frame.
         sim.update_neighbourhood();
         sim.density_pressure();

@@ -309,3 +309,42 @@ fn phase_timers_count_each_stretch_of_the_step_once() {
         "the phases cover {total} s of {wall} s"
     );
 }
+
+/// The rigid side is handed in: a scene with bodies steps with a link
+/// attached (`coupling::in_process`), and without one its first step says so
+/// instead of leaving the bodies where they are.
+#[test]
+fn bodies_step_only_with_a_rigid_side_attached() {
+    let text = r#"
+        spacing = 0.02
+        [domain]
+        min = [-0.06, -0.06, -0.06]
+        max = [0.46, 0.46, 0.26]
+        [[fluid]]
+        shape = "box"
+        min = [0.0, 0.0, 0.0]
+        max = [0.2, 0.1, 0.2]
+        [[boundary]]
+        shape = "tank"
+        min = [0.0, 0.0, 0.0]
+        max = [0.4, 0.4, 0.2]
+        [[body]]
+        shape = "box"
+        size = [0.06, 0.06, 0.06]
+        density = 500
+        position = [0.3, 0.3, 0.1]
+    "#;
+    let scene = common::scene::parse_scene(text, std::path::Path::new("body.toml"), &[]).unwrap();
+    let mut alone = Simulation::new(&scene).unwrap();
+    match alone.step(f64::INFINITY) {
+        Err(StepError::Coupling(m)) => assert!(m.contains("no rigid side is attached"), "{m}"),
+        other => panic!("a step without a rigid side: {other:?}"),
+    }
+    let mut coupled = crate::coupling::in_process(&scene).unwrap();
+    let y0 = coupled.bodies.as_ref().unwrap().body_states()[0].position[1];
+    for _ in 0..50 {
+        coupled.step(f64::INFINITY).unwrap();
+    }
+    let y = coupled.bodies.as_ref().unwrap().body_states()[0].position[1];
+    assert!(y < y0, "the box does not fall: {y0} -> {y}");
+}
