@@ -121,38 +121,8 @@ pub fn measure(
         }
         let wall = start.elapsed();
         let peak = rss.as_ref().and_then(PeakRss::rise_bytes);
-        let w = wall.as_secs_f64();
-        let t = &sim.times;
-        // Effects fused into the pressure pass are timed with it.
-        let fused: Vec<&str> = sim
-            .effects
-            .iter()
-            .filter(|e| e.pair_term().is_some())
-            .map(|e| e.name())
-            .collect();
-        let forces = std::iter::once("forces")
-            .chain(fused.iter().copied())
-            .collect::<Vec<_>>()
-            .join("+");
-        // p includes the boundary pressure extrapolation when it is on.
-        let mut shares = vec![
-            // The density summation rides along the neighbour search.
-            ("search+rho".to_string(), t.neighbours.as_secs_f64() / w),
-            ("p".to_string(), t.density.as_secs_f64() / w),
-            (forces, t.forces.as_secs_f64() / w),
-        ];
-        for (name, d, _) in t.effects.iter().filter(|(n, _, _)| !fused.contains(n)) {
-            shares.push((name.to_string(), d.as_secs_f64() / w));
-        }
-        shares.push(("integrate".to_string(), t.integrate.as_secs_f64() / w));
-        // Only where the scene has them (their timestamps alone read 0.0x %).
-        for (name, d) in [("exchange", t.exchange), ("emitters", t.emitters)] {
-            if d.as_secs_f64() / w >= 0.005 {
-                shares.push((name.to_string(), d.as_secs_f64() / w));
-            }
-        }
         // What the phases leave out: the loop around the step.
-        shares.push(("untimed".to_string(), 1.0 - t.total().as_secs_f64() / w));
+        let shares = sim.phase_shares(wall, "untimed");
         let n = sim.fluid.len();
         let peak_bytes_per_particle = peak.map(|p| p / n as f64);
         Ok(BenchResult {

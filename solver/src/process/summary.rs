@@ -33,6 +33,8 @@ pub struct Summary {
     pub effects: Vec<String>,
     /// The boundary pressure model, as `BoundaryModel::describe` names it.
     pub boundary_model: String,
+    /// Each phase's share of the run's wall time (`Simulation::phase_shares`).
+    pub phases: Vec<(String, f64)>,
     /// Body names and how they were coupled, when the scene has bodies.
     pub bodies: Option<(Vec<String>, &'static str)>,
     /// Particles added by emitters and removed by sinks, when the scene has any.
@@ -69,6 +71,8 @@ impl Summary {
             pushed_out: sim.stats.pushed_out,
             export,
             boundary_model: sim.params.boundary.describe(),
+            // Outside the steps: the frames' export and publishing, the progress.
+            phases: sim.phase_shares(wall, "outside the step"),
             effects: sim
                 .times
                 .effects
@@ -138,6 +142,14 @@ impl fmt::Display for Summary {
             self.wall.as_secs_f64(),
             self.setup.as_secs_f64()
         )?;
+        if !self.phases.is_empty() {
+            let phases: Vec<String> = self
+                .phases
+                .iter()
+                .map(|(name, share)| format!("{name} {:.0} %", 100.0 * share))
+                .collect();
+            writeln!(f, "phases         {}", phases.join(", "))?;
+        }
         writeln!(
             f,
             "throughput     {:.3} M fluid particle-steps/s",

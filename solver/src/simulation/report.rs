@@ -94,3 +94,44 @@ impl std::fmt::Display for BlowUp {
         )
     }
 }
+
+impl Simulation {
+    /// Each phase's share of `wall` (the time its steps took, or a whole run):
+    /// the search with the density sum, the pressures (with the boundary's
+    /// extrapolation), the pressure pass with the effects fused into it, each
+    /// other effect, the integration, and the exchange and the emitters where
+    /// the scene has them; `rest` names what lies outside them all. For
+    /// `wcsph bench` and the run's summary.
+    pub fn phase_shares(&self, wall: Duration, rest: &str) -> Vec<(String, f64)> {
+        let (t, w) = (&self.times, wall.as_secs_f64().max(1e-12));
+        // Effects fused into the pressure pass are timed with it.
+        let fused: Vec<&str> = self
+            .effects
+            .iter()
+            .filter(|e| e.pair_term().is_some())
+            .map(|e| e.name())
+            .collect();
+        let forces = std::iter::once("forces")
+            .chain(fused.iter().copied())
+            .collect::<Vec<_>>()
+            .join("+");
+        let mut shares = vec![
+            // The density summation rides along the neighbour search.
+            ("search+rho".to_string(), t.neighbours.as_secs_f64() / w),
+            ("p".to_string(), t.density.as_secs_f64() / w),
+            (forces, t.forces.as_secs_f64() / w),
+        ];
+        for (name, d, _) in t.effects.iter().filter(|(n, _, _)| !fused.contains(n)) {
+            shares.push((name.to_string(), d.as_secs_f64() / w));
+        }
+        shares.push(("integrate".to_string(), t.integrate.as_secs_f64() / w));
+        // Only where the scene has them (their timestamps alone read 0.0x %).
+        for (name, d) in [("exchange", t.exchange), ("emitters", t.emitters)] {
+            if d.as_secs_f64() / w >= 0.005 {
+                shares.push((name.to_string(), d.as_secs_f64() / w));
+            }
+        }
+        shares.push((rest.to_string(), 1.0 - t.total().as_secs_f64() / w));
+        shares
+    }
+}
