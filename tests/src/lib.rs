@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use common::scene::{Override, Scene, load_scene};
 use solver::simulation::Simulation;
 
+pub mod audit;
 pub mod builder;
 pub mod reference;
 mod runs;

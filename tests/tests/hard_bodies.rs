@@ -12,6 +12,7 @@
 use std::path::Path;
 
 use glam::{DQuat, DVec3};
+use wcsph_tests::audit::{EnergyBalance, outside_footprint};
 use wcsph_tests::{Pose, frame_count, read_bodies, read_frame, run_scene};
 
 const G: f64 = 9.81;
@@ -223,8 +224,7 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
                 "frame {f}: particle {i} is not finite: x {x}, v {v}"
             );
             a.highest = a.highest.max(x.y);
-            let outside =
-                |x: DVec3| x.x < -eps || x.x > tank.x + eps || x.z < -eps || x.z > tank.z + eps;
+            let outside = |x: DVec3| outside_footprint(x, tank, eps);
             if outside(x) {
                 // Outside the tank's footprint: thrown over the rim (the corner jets
                 // reach it), not through a wall. Its ballistic position one frame
@@ -311,9 +311,8 @@ fn audit(name: &str, case: &Case, max_compression: f64) -> Audit {
             kinetic += s.kinetic(p);
             potential += s.mass() * G * p.x[1];
         }
-        let (e_start, p_start) = *e0.get_or_insert((kinetic + potential, potential));
-        let released = (p_start - potential).max(scale);
-        a.worst_gain = a.worst_gain.max((kinetic + potential - e_start) / released);
+        let balance = *e0.get_or_insert(EnergyBalance::new(kinetic, potential, scale));
+        a.worst_gain = a.worst_gain.max(balance.gain(kinetic, potential));
     }
     // A particle closer than the lattice lets one neighbour, or one wall sample,
     // add up to m W(0) / rho0 to its density (= 1 / pi of the lattice's

@@ -7,6 +7,7 @@
 
 use glam::Vec3;
 use solver::simulation::Simulation;
+use wcsph_tests::audit::outside_footprint;
 
 /// The tank every case uses: `[0, 0, 0]` to `size`, open at the top.
 struct Case {
@@ -71,8 +72,8 @@ fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcom
         .unwrap_or_else(|e| panic!("{e}"));
     let mut sim = Simulation::new(&scene).unwrap();
     let n0 = sim.fluid.len();
-    let e0 = sim.kinetic_energy() + potential(&sim);
     let p0 = potential(&sim);
+    let balance = wcsph_tests::audit::EnergyBalance::new(sim.kinetic_energy(), p0, 1e-3 * p0.abs());
     let mut out = Outcome {
         worst_compression: 0.0,
         worst_mean_compression: 0.0,
@@ -95,7 +96,7 @@ fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcom
             // Inside the tank's walls (it is open at the top: only below the rim counts).
             if x.y < tank.y {
                 assert!(
-                    x.x > -eps && x.x < tank.x + eps && x.z > -eps && x.z < tank.z + eps,
+                    !outside_footprint(x.as_dvec3(), tank.as_dvec3(), eps as f64),
                     "t = {}: particle {i} at {x} is through a wall",
                     sim.t
                 );
@@ -144,8 +145,7 @@ fn watch(c: &Case, duration: f64, max_compression: f32, max_mean: f64) -> Outcom
             100.0 * mean,
             100.0 * max_mean
         );
-        let released = (p0 - potential(sim)).max(1e-9);
-        let gain = (sim.kinetic_energy() + potential(sim) - e0) / released.max(1e-3 * p0.abs());
+        let gain = balance.gain(sim.kinetic_energy(), potential(sim));
         out.worst_energy_gain = out.worst_energy_gain.max(gain);
     });
     out
