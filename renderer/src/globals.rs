@@ -90,6 +90,8 @@ pub struct PassSwitches {
     pub shadow_map_size: u32,
     /// Size of the water buffers.
     pub water_size: (u32, u32),
+    /// The water's particles (the splat pass's invocations).
+    pub water_count: u32,
 }
 
 impl Globals {
@@ -138,7 +140,7 @@ impl Globals {
                 switches.shadows as u32,
                 switches.thickness as u32,
                 debug.code(),
-                0,
+                switches.water_count,
             ],
             // The drawn spheres overlap: scale the summed chords so that the
             // thickness is the depth of fluid (one spacing^3 per particle).

@@ -60,9 +60,9 @@ impl Gpu {
         .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("wcsph renderer"),
-            // Blending into 32-bit float targets lets one pass over the particles
-            // write the water's depth and thickness (renderer.rs, Pass::Water).
-            required_features: adapter.features() & wgpu::Features::FLOAT32_BLENDABLE,
+            // Nothing beyond WebGPU's core: the water is splatted by a compute
+            // pass (shaders/splat.wgsl), not blended into 32-bit float targets.
+            required_features: wgpu::Features::empty(),
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
             ..Default::default()
         }))

@@ -16,6 +16,8 @@ const PARTICLES: &str = include_str!("shaders/particles.wgsl");
 const SMOOTH: &str = include_str!("shaders/smooth.wgsl");
 const SURFACE: &str = include_str!("shaders/surface.wgsl");
 const COMPOSITE: &str = include_str!("shaders/composite.wgsl");
+const SPLAT: &str = include_str!("shaders/splat.wgsl");
+const SHADOW_SPLAT: &str = include_str!("shaders/shadow_splat.wgsl");
 
 pub struct Layouts {
     pub globals: wgpu::BindGroupLayout,
@@ -23,8 +25,13 @@ pub struct Layouts {
     pub smooth_input: wgpu::BindGroupLayout,
     pub composite_inputs: wgpu::BindGroupLayout,
     pub surface_inputs: wgpu::BindGroupLayout,
-    /// The particles' centres, read by the vertex shaders (shaders/particles.wgsl).
+    /// The particles' centres, read by the vertex shaders (shaders/particles.wgsl)
+    /// and the splat pass (shaders/splat.wgsl).
     pub particles: wgpu::BindGroupLayout,
+    /// The splat pass's depth and thickness buffers.
+    pub splat: wgpu::BindGroupLayout,
+    /// The shadow splat pass's buffer.
+    pub shadow_splat: wgpu::BindGroupLayout,
 }
 
 fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
@@ -49,6 +56,20 @@ fn sampler_entry(binding: u32, ty: wgpu::SamplerBindingType) -> wgpu::BindGroupL
     }
 }
 
+/// A storage buffer the splat pass writes and the resolve pass reads.
+fn splat_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: false },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
 const UNFILTERED: wgpu::TextureSampleType = wgpu::TextureSampleType::Float { filterable: false };
 
 impl Layouts {
@@ -64,7 +85,9 @@ impl Layouts {
                 "globals",
                 &[wgpu::BindGroupLayoutEntry {
                     binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                    visibility: wgpu::ShaderStages::VERTEX
+                        | wgpu::ShaderStages::FRAGMENT
+                        | wgpu::ShaderStages::COMPUTE,
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
@@ -85,7 +108,7 @@ impl Layouts {
                 "particles",
                 &[wgpu::BindGroupLayoutEntry {
                     binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX,
+                    visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::COMPUTE,
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Storage { read_only: true },
                         has_dynamic_offset: false,
@@ -94,6 +117,8 @@ impl Layouts {
                     count: None,
                 }],
             ),
+            splat: layout("splat", &[splat_entry(0), splat_entry(1)]),
+            shadow_splat: layout("shadow splat", &[splat_entry(0)]),
             surface_inputs: layout(
                 "surface inputs",
                 &[
@@ -122,11 +147,17 @@ impl Layouts {
 /// Every pipeline; those of passes a scene does not ask for are `None`.
 pub struct Pipelines {
     pub shadow_mesh: Option<wgpu::RenderPipeline>,
+    /// The particles rasterised into the shadow map (where they are not splatted).
     pub shadow_particles: Option<wgpu::RenderPipeline>,
+    /// The shadow splat pass and the pass that writes it into the shadow map.
+    pub shadow_splat: Option<(wgpu::ComputePipeline, wgpu::RenderPipeline)>,
     pub sky: wgpu::RenderPipeline,
     pub mesh: wgpu::RenderPipeline,
     pub thickness: Option<wgpu::RenderPipeline>,
-    pub fluid_depth: wgpu::RenderPipeline,
+    /// The raster water depth (where the water is not splatted).
+    pub fluid_depth: Option<wgpu::RenderPipeline>,
+    /// The splat pass and the pass that resolves its buffers into textures.
+    pub splat_water: Option<(wgpu::ComputePipeline, wgpu::RenderPipeline)>,
     pub smooth_horizontal: Option<wgpu::RenderPipeline>,
     pub smooth_vertical: Option<wgpu::RenderPipeline>,
     pub surface: wgpu::RenderPipeline,
@@ -234,10 +265,11 @@ pub struct Enabled {
     pub shadows: bool,
     pub thickness: bool,
     pub smoothing: bool,
-    /// One pass writes the water's depth and thickness (the device blends
-    /// 32-bit float targets); otherwise a depth buffer finds the nearest sphere
-    /// and the thickness has a pass of its own.
-    pub fused_water: bool,
+    /// Compute passes splat the particles into the water's depth and thickness
+    /// (shaders/splat.wgsl) and into the shadow map (shaders/shadow_splat.wgsl);
+    /// otherwise they are rasterised as impostor triangles, the water in two
+    /// passes, a depth buffer finding the nearest sphere.
+    pub splat: bool,
 }
 
 impl Pipelines {
@@ -277,7 +309,36 @@ impl Pipelines {
                 cull,
             })
         });
-        let shadow_particles = enabled.shadows.then(|| {
+        let compute = |label, module: &wgpu::ShaderModule, entry, layout: &wgpu::PipelineLayout| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let shadow_splat = (enabled.shadows && enabled.splat).then(|| {
+            let module = b.module("shadow splat", &[GLOBALS, SHADOW_SPLAT]);
+            let layout = b.layout(&[&layouts.globals, &layouts.particles, &layouts.shadow_splat]);
+            let merge = b.build(Spec {
+                label: "shadow splat: merge",
+                layout: &layout,
+                module: &module,
+                vs: "vs_fullscreen",
+                fs: Some("fs_merge"),
+                buffers: &[],
+                targets: &[],
+                depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
+                cull: None,
+            });
+            (
+                compute("shadow splat", &module, "cs_shadow", &layout),
+                merge,
+            )
+        });
+        let shadow_particles = (enabled.shadows && !enabled.splat).then(|| {
             b.build(Spec {
                 label: "shadow: particles",
                 layout: &particle_layout,
@@ -320,16 +381,7 @@ impl Pipelines {
             },
             alpha: wgpu::BlendComponent::OVER,
         };
-        let max = wgpu::BlendComponent {
-            src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::One,
-            operation: wgpu::BlendOperation::Max,
-        };
-        let nearest = wgpu::BlendState {
-            color: max,
-            alpha: max,
-        };
-        let thickness = (enabled.thickness && !enabled.fused_water).then(|| {
+        let thickness = (enabled.thickness && !enabled.splat).then(|| {
             b.build(Spec {
                 label: "thickness",
                 layout: &particle_layout,
@@ -342,31 +394,7 @@ impl Pipelines {
                 cull: None,
             })
         });
-        let fluid_depth = if enabled.fused_water {
-            let with_thickness = [
-                target(LINEAR_DEPTH_FORMAT, Some(nearest)),
-                target(THICKNESS_FORMAT, Some(additive)),
-            ];
-            b.build(Spec {
-                label: "water depth and thickness",
-                layout: &particle_layout,
-                module: &particle_module,
-                vs: "vs_camera",
-                fs: Some(if enabled.thickness {
-                    "fs_water"
-                } else {
-                    "fs_water_depth"
-                }),
-                buffers: &[],
-                targets: if enabled.thickness {
-                    &with_thickness
-                } else {
-                    &with_thickness[..1]
-                },
-                depth: None,
-                cull: None,
-            })
-        } else {
+        let fluid_depth = (!enabled.splat).then(|| {
             b.build(Spec {
                 label: "water depth",
                 layout: &particle_layout,
@@ -378,7 +406,36 @@ impl Pipelines {
                 depth: Some(depth_state(true, wgpu::CompareFunction::Less, false)),
                 cull: None,
             })
-        };
+        });
+        let splat_water = enabled.splat.then(|| {
+            let module = b.module("splat", &[GLOBALS, SPLAT]);
+            let layout = b.layout(&[&layouts.globals, &layouts.particles, &layouts.splat]);
+            let splat = compute("water splat", &module, "cs_water", &layout);
+            let with_thickness = [
+                target(LINEAR_DEPTH_FORMAT, None),
+                target(THICKNESS_FORMAT, None),
+            ];
+            let resolve = b.build(Spec {
+                label: "water splat: resolve",
+                layout: &layout,
+                module: &module,
+                vs: "vs_fullscreen",
+                fs: Some(if enabled.thickness {
+                    "fs_resolve"
+                } else {
+                    "fs_resolve_depth"
+                }),
+                buffers: &[],
+                targets: if enabled.thickness {
+                    &with_thickness
+                } else {
+                    &with_thickness[..1]
+                },
+                depth: None,
+                cull: None,
+            });
+            (splat, resolve)
+        });
         let (smooth_horizontal, smooth_vertical) = if enabled.smoothing {
             let module = b.module("smooth", &[GLOBALS, SMOOTH]);
             let layout = b.layout(&[&layouts.globals, &layouts.smooth_input]);
@@ -461,10 +518,12 @@ impl Pipelines {
         Self {
             shadow_mesh,
             shadow_particles,
+            shadow_splat,
             sky,
             mesh,
             thickness,
             fluid_depth,
+            splat_water,
             smooth_horizontal,
             smooth_vertical,
             surface,

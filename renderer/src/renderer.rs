@@ -31,6 +31,10 @@ pub const SHADOW_MAP_SIZE: u32 = 768;
 /// The viewport's resolution over the water buffers', along each side.
 pub const WATER_DOWNSAMPLE: u32 = 2;
 
+/// Invocations per workgroup of the splat passes (shaders/splat.wgsl,
+/// shaders/shadow_splat.wgsl).
+const SPLAT_GROUP: u32 = 64;
+
 /// Density below which a particle is drawn as spray or foam, over the rest
 /// density: fewer than about half the neighbours of a particle inside the water
 /// (a particle on a flat free surface reads 0.7-0.8, a lone one its own
@@ -40,10 +44,11 @@ pub const DIFFUSE_DENSITY: f32 = 0.5;
 /// How a renderer draws, beyond what the scene asks for.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RenderOptions {
-    /// The water's depth and thickness in two passes, the depth with a depth
-    /// buffer, even where the device could blend them into one (the path of
-    /// devices without `FLOAT32_BLENDABLE`; tests draw both).
-    pub separate_water_passes: bool,
+    /// The particles rasterised as impostor triangles (the water's depth and
+    /// thickness in two passes, the depth with a depth buffer; the shadow map)
+    /// instead of splatted by compute passes: the reference the splats are
+    /// tested against.
+    pub rasterise_particles: bool,
 }
 
 /// A pass of the frame, in the order they run.
@@ -122,8 +127,11 @@ struct Targets {
     scene_depth: wgpu::TextureView,
     raw_depth: wgpu::TextureView,
     /// The water depth pass's depth buffer (nearest sphere wins), where depth
-    /// and thickness are two passes.
+    /// and thickness are two raster passes.
     water_depth_buffer: Option<wgpu::TextureView>,
+    /// The splat pass's buffers (depth bits, fixed-point thickness) and their
+    /// bind group, where the water is splatted.
+    splat: Option<Splat>,
     surface: wgpu::TextureView,
     surface_group: wgpu::BindGroup,
     /// The water depth the spray and foam pass compares with.
@@ -138,6 +146,47 @@ struct Targets {
     composite_group: wgpu::BindGroup,
 }
 
+/// The storage buffers the water splat pass (shaders/splat.wgsl) writes.
+struct Splat {
+    depth_bits: wgpu::Buffer,
+    thickness_fixed: wgpu::Buffer,
+    group: wgpu::BindGroup,
+}
+
+impl Splat {
+    fn new(device: &wgpu::Device, layouts: &Layouts, water_size: (u32, u32)) -> Self {
+        let buffer = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: (water_size.0.max(1) * water_size.1.max(1)) as u64 * 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let depth_bits = buffer("water splat: depth");
+        let thickness_fixed = buffer("water splat: thickness");
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("water splat"),
+            layout: &layouts.splat,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: depth_bits.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: thickness_fixed.as_entire_binding(),
+                },
+            ],
+        });
+        Self {
+            depth_bits,
+            thickness_fixed,
+            group,
+        }
+    }
+}
+
 pub struct Renderer {
     desc: SceneDescription,
     enabled: Enabled,
@@ -146,6 +195,9 @@ pub struct Renderer {
     globals: wgpu::Buffer,
     globals_group: wgpu::BindGroup,
     shadow_map: wgpu::TextureView,
+    /// The shadow splat pass's buffer and its bind group, where particles are
+    /// splatted into the shadow map.
+    shadow_splat: Option<(wgpu::Buffer, wgpu::BindGroup)>,
     shadow_read_group: wgpu::BindGroup,
     linear_sampler: wgpu::Sampler,
     solids: Solids,
@@ -189,10 +241,7 @@ impl Renderer {
             shadows: desc.shadows,
             thickness: desc.water.thickness,
             smoothing: desc.water.smoothing > 0.0,
-            fused_water: !options.separate_water_passes
-                && device
-                    .features()
-                    .contains(wgpu::Features::FLOAT32_BLENDABLE),
+            splat: !options.rasterise_particles,
         };
         let layouts = Layouts::new(device);
         let pipelines = Pipelines::new(device, &layouts, output_format, enabled);
@@ -219,6 +268,23 @@ impl Renderer {
             DEPTH_FORMAT,
             ATTACH_AND_READ,
         );
+        let shadow_splat = pipelines.shadow_splat.as_ref().map(|_| {
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("shadow splat"),
+                size: shadow_size as u64 * shadow_size as u64 * 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shadow splat"),
+                layout: &layouts.shadow_splat,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                }],
+            });
+            (buffer, group)
+        });
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -280,6 +346,7 @@ impl Renderer {
             globals,
             globals_group,
             shadow_map,
+            shadow_splat,
             shadow_read_group,
             linear_sampler,
             solids,
@@ -327,7 +394,7 @@ impl Renderer {
             passes.push(Pass::Shadow);
         }
         passes.push(Pass::Opaque);
-        if self.enabled.fused_water {
+        if self.enabled.splat {
             passes.push(Pass::Water);
         } else {
             if self.enabled.thickness {
@@ -396,6 +463,7 @@ impl Renderer {
                 thickness: self.enabled.thickness,
                 shadow_map_size: SHADOW_MAP_SIZE,
                 water_size: self.targets.water_size,
+                water_count: self.water_count,
             },
             self.debug,
         );
@@ -462,6 +530,21 @@ impl Renderer {
         let p = &self.pipelines;
         match pass {
             Pass::Shadow => {
+                let splat = p.shadow_splat.as_ref().zip(self.shadow_splat.as_ref());
+                if let Some(((pl, _), (buffer, group))) = splat {
+                    encoder.clear_buffer(buffer, 0, None);
+                    if self.water_count > 0 {
+                        let mut cp = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                            label: Some(pass.name()),
+                            timestamp_writes: None,
+                        });
+                        cp.set_pipeline(pl);
+                        cp.set_bind_group(0, &self.globals_group, &[]);
+                        cp.set_bind_group(1, &self.particles_group, &[]);
+                        cp.set_bind_group(2, group, &[]);
+                        cp.dispatch_workgroups(self.water_count.div_ceil(SPLAT_GROUP), 1, 1);
+                    }
+                }
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some(pass.name()),
                     color_attachments: &[],
@@ -476,6 +559,12 @@ impl Renderer {
                 if let Some(pl) = &p.shadow_particles {
                     rp.set_pipeline(pl);
                     self.draw_particles(&mut rp);
+                }
+                if let Some(((_, merge), (_, group))) = splat {
+                    rp.set_bind_group(1, &self.particles_group, &[]);
+                    rp.set_bind_group(2, group, &[]);
+                    rp.set_pipeline(merge);
+                    rp.draw(0..3, 0..1);
                 }
             }
             Pass::Opaque => {
@@ -506,6 +595,24 @@ impl Renderer {
                 self.draw_particles(&mut rp);
             }
             Pass::Water => {
+                let (Some((splat, resolve)), Some(buffers)) = (&p.splat_water, &t.splat) else {
+                    return;
+                };
+                encoder.clear_buffer(&buffers.depth_bits, 0, None);
+                if t.thickness.is_some() {
+                    encoder.clear_buffer(&buffers.thickness_fixed, 0, None);
+                }
+                if self.water_count > 0 {
+                    let mut cp = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some(pass.name()),
+                        timestamp_writes: None,
+                    });
+                    cp.set_pipeline(splat);
+                    cp.set_bind_group(0, &self.globals_group, &[]);
+                    cp.set_bind_group(1, &self.particles_group, &[]);
+                    cp.set_bind_group(2, &buffers.group, &[]);
+                    cp.dispatch_workgroups(self.water_count.div_ceil(SPLAT_GROUP), 1, 1);
+                }
                 let mut targets = vec![colour_attachment(&t.raw_depth)];
                 if let Some(view) = &t.thickness {
                     targets.push(colour_attachment(view));
@@ -516,8 +623,10 @@ impl Renderer {
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
-                rp.set_pipeline(&p.fluid_depth);
-                self.draw_particles(&mut rp);
+                rp.set_bind_group(1, &self.particles_group, &[]);
+                rp.set_bind_group(2, &buffers.group, &[]);
+                rp.set_pipeline(resolve);
+                rp.draw(0..3, 0..1);
             }
             Pass::FluidDepth => {
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -530,8 +639,10 @@ impl Renderer {
                     ..Default::default()
                 });
                 rp.set_bind_group(0, &self.globals_group, &[]);
-                rp.set_pipeline(&p.fluid_depth);
-                self.draw_particles(&mut rp);
+                if let Some(pl) = &p.fluid_depth {
+                    rp.set_pipeline(pl);
+                    self.draw_particles(&mut rp);
+                }
             }
             Pass::SmoothDepth => {
                 let (Some(h), Some(v), Some((tmp, out)), Some(hg), Some(vg), Some(ho)) = (
@@ -685,7 +796,10 @@ impl Targets {
         let water_texture =
             |label, format| texture(device, label, water_size, format, ATTACH_AND_READ);
         let raw_depth = water_texture("water depth", LINEAR_DEPTH_FORMAT);
-        let water_depth_buffer = (!enabled.fused_water).then(|| {
+        let splat = enabled
+            .splat
+            .then(|| Splat::new(device, layouts, water_size));
+        let water_depth_buffer = (!enabled.splat).then(|| {
             texture(
                 device,
                 "water depth: depth buffer",
@@ -773,6 +887,7 @@ impl Targets {
             scene_depth,
             raw_depth,
             water_depth_buffer,
+            splat,
             surface,
             surface_group,
             diffuse_group,

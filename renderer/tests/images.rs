@@ -357,19 +357,8 @@ fn passes_a_scene_switches_off_are_not_run() {
     let mut desc = description([0.0, 0.5, 1.0], [0.0, 0.0, 0.0], 0.4);
     desc.shadows = true;
     let all = Renderer::new(&gpu, desc.clone(), Offscreen::FORMAT, (64, 64)).passes();
-    // Where the device blends 32-bit float targets, one pass over the particles
-    // writes the water's depth and thickness.
-    let fused = gpu
-        .device
-        .features()
-        .contains(wgpu::Features::FLOAT32_BLENDABLE);
-    let water: &[Pass] = if fused {
-        &[Pass::Water]
-    } else {
-        &[Pass::Thickness, Pass::FluidDepth]
-    };
-    let expected: Vec<Pass> = [&[Pass::Shadow, Pass::Opaque][..], water]
-        .concat()
+    // One splat pass writes the water's depth and thickness.
+    let expected: Vec<Pass> = [Pass::Shadow, Pass::Opaque, Pass::Water]
         .into_iter()
         .chain([
             Pass::SmoothDepth,
@@ -383,12 +372,11 @@ fn passes_a_scene_switches_off_are_not_run() {
     desc.water.thickness = false;
     desc.water.smoothing = 0.0;
     let mut shot = Shot::new(gpu, desc, (64, 64));
-    let depth_only = if fused { Pass::Water } else { Pass::FluidDepth };
     assert_eq!(
         shot.renderer.passes(),
         [
             Pass::Opaque,
-            depth_only,
+            Pass::Water,
             Pass::Surface,
             Pass::Composite,
             Pass::Diffuse
@@ -402,9 +390,12 @@ fn passes_a_scene_switches_off_are_not_run() {
 }
 
 #[test]
-fn one_pass_for_depth_and_thickness_draws_what_two_passes_draw() {
+fn the_splat_passes_draw_what_rasterised_spheres_draw() {
     let Some(gpu) = gpu() else { return };
-    let desc = description([0.3, 0.5, 1.2], [0.0, 0.15, 0.0], 0.4);
+    let mut desc = description([0.3, 0.5, 1.2], [0.0, 0.15, 0.0], 0.4);
+    // A light from the side: the block's shadow falls on the floor in view.
+    desc.shadows = true;
+    desc.light.direction = [0.7, -1.0, 0.4];
     let size = (320, 180);
     let particles = block([-0.1, 0.1, -0.1], [0.1, 0.2, 0.1]);
     let draw = |options: RenderOptions| {
@@ -423,17 +414,15 @@ fn one_pass_for_depth_and_thickness_draws_what_two_passes_draw() {
         (passes, img)
     };
     let (two_passes, separate) = draw(RenderOptions {
-        separate_water_passes: true,
+        rasterise_particles: true,
     });
     assert!(two_passes.contains(&Pass::Thickness) && two_passes.contains(&Pass::FluidDepth));
     let (passes, default) = draw(RenderOptions::default());
-    if !passes.contains(&Pass::Water) {
-        eprintln!("skipped: this device cannot blend 32-bit float targets");
-        return;
-    }
-    // The nearest sphere by blending 1/d with max, or by a depth buffer, and the
-    // same chords added up: the same picture but for rounding (at most 0.1 % of
-    // the pixels off by more than two levels).
+    assert!(passes.contains(&Pass::Water) && !passes.contains(&Pass::FluidDepth));
+    // The nearest sphere by atomicMax on 1/d, or by a depth buffer, and the
+    // same chords added up (in fixed point, or in half floats by blending): the
+    // same picture but for rounding (at most 0.1 % of the pixels off by more
+    // than two levels).
     let differing = (0..size.1)
         .flat_map(|y| (0..size.0).map(move |x| (x, y)))
         .filter(|&(x, y)| diff(&default, &separate, x, y) > 2)

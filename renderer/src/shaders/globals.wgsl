@@ -23,7 +23,7 @@ struct Globals {
     // particle radius (m), smoothing radius (particle radii), shadow filter radius
     // (texels), shadow map size (texels).
     params: vec4<f32>,
-    // shadows on, thickness on, debug view, unused.
+    // shadows on, thickness on, debug view, number of water particles.
     flags: vec4<u32>,
     // thickness scale (particle volume over drawn sphere volume), spacing (m), unused x2.
     fluid: vec4<f32>,

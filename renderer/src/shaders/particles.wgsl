@@ -20,8 +20,9 @@ struct ImpostorOut {
     @builtin(position) clip: vec4<f32>,
     // Offset in the quad, in radii: the sphere is where |uv| <= 1.
     @location(0) uv: vec2<f32>,
-    // Centre in the eye space of the pass.
-    @location(1) centre: vec3<f32>,
+    // Centre in the eye space of the pass, the same at every corner (flat: a
+    // CPU rasteriser then sets up no interpolation for it).
+    @location(1) @interpolate(flat) centre: vec3<f32>,
 };
 
 // The equilateral triangle around the unit disk.
@@ -80,8 +81,8 @@ fn sphere_point(in: ImpostorOut) -> vec3<f32> {
 }
 
 // The water buffers hold inverse linear depth, 1/d (0: no water): the nearest
-// sphere is the largest, so a pass without a depth buffer finds it by blending
-// with `max`, and over a plane 1/d is affine in screen position, which the
+// sphere is the largest, which the splat pass (shaders/splat.wgsl) finds with
+// `atomicMax`, and over a plane 1/d is affine in screen position, which the
 // smoothing's slope-following window relies on.
 
 struct DepthOut {
@@ -89,8 +90,9 @@ struct DepthOut {
     @builtin(frag_depth) depth: f32,
 };
 
-// The water's depth alone, with a depth buffer (where the adapter cannot blend
-// 32-bit float targets; the thickness then has a pass of its own).
+// The water's depth, rasterised with a depth buffer (the path that does not
+// splat; the thickness then has a pass of its own). The splat pass computes
+// what this and fs_thickness compute, per pixel.
 @fragment
 fn fs_depth(in: ImpostorOut) -> DepthOut {
     let p = sphere_point(in);
@@ -113,30 +115,6 @@ fn fs_thickness(in: ImpostorOut) -> @location(0) vec4<f32> {
         discard;
     }
     return vec4<f32>(chord(in.uv), 0.0, 0.0, 0.0);
-}
-
-struct WaterOut {
-    // Blended with max: the nearest sphere.
-    @location(0) inverse_depth: f32,
-    // Blended additively: the summed chords.
-    @location(1) thickness: vec4<f32>,
-};
-
-// Depth and thickness in one pass over the particles (the vertex work, which
-// a CPU rasteriser does on one thread, is done once).
-@fragment
-fn fs_water(in: ImpostorOut) -> WaterOut {
-    let p = sphere_point(in);
-    var out: WaterOut;
-    out.inverse_depth = -1.0 / p.z;
-    out.thickness = vec4<f32>(chord(in.uv), 0.0, 0.0, 0.0);
-    return out;
-}
-
-// The depth alone, blended with max (a scene without the thickness pass).
-@fragment
-fn fs_water_depth(in: ImpostorOut) -> @location(0) f32 {
-    return -1.0 / sphere_point(in).z;
 }
 
 // Into the shadow map each particle is a disk at its sphere's front: the
