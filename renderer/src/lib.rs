@@ -11,6 +11,7 @@
 
 pub mod bench;
 pub mod camera;
+pub mod coverage;
 pub mod feed;
 pub mod geometry;
 pub mod globals;

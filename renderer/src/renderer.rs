@@ -17,6 +17,7 @@ use common::messages::{BodyState, FluidParticle};
 use common::view::SceneDescription;
 
 use crate::camera::{CameraState, LightFrame};
+use crate::coverage::{Rect, covered_rect};
 use crate::geometry::Solids;
 use crate::globals::{DebugView, Globals, PassSwitches};
 use crate::gpu::Gpu;
@@ -144,6 +145,13 @@ struct Targets {
     /// The second round's horizontal pass reads the first round's result.
     smooth_again_group: Option<wgpu::BindGroup>,
     composite_group: wgpu::BindGroup,
+}
+
+/// What the water's particles can cover this frame: the passes that change
+/// only water texels draw inside these rectangles (crate::coverage).
+struct Covered {
+    water: Rect,
+    shadow: Rect,
 }
 
 /// The storage buffers the water splat pass (shaders/splat.wgsl) writes.
@@ -474,9 +482,10 @@ impl Renderer {
     /// Draws the current frame into `output` (of the output format and size).
     pub fn render(&self, gpu: &Gpu, output: &wgpu::TextureView) {
         self.write_globals(gpu);
+        let rects = self.covered();
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
         for pass in self.passes() {
-            self.encode(&mut encoder, pass, output);
+            self.encode(&mut encoder, pass, output, &rects);
         }
         gpu.queue.submit([encoder.finish()]);
     }
@@ -487,15 +496,36 @@ impl Renderer {
         self.write_globals(gpu);
         gpu.wait();
         let mut times = Vec::new();
+        let mut rects = None;
         for pass in self.passes() {
             let start = Instant::now();
+            // Found on the CPU, as part of the first pass's time.
+            let rects = rects.get_or_insert_with(|| self.covered());
             let mut encoder = gpu.device.create_command_encoder(&Default::default());
-            self.encode(&mut encoder, pass, output);
+            self.encode(&mut encoder, pass, output, rects);
             gpu.queue.submit([encoder.finish()]);
             gpu.wait();
             times.push((pass, start.elapsed()));
         }
         times
+    }
+
+    /// The texels of the water buffers and of the shadow map the water's
+    /// particles can cover this frame (crate::coverage).
+    fn covered(&self) -> Covered {
+        let water = &self.centres[..self.water_count as usize];
+        let r = self.desc.particle_radius;
+        let (w, h) = self.targets.size;
+        let proj = self.camera.proj(w as f32 / h.max(1) as f32);
+        let shadow_size = (SHADOW_MAP_SIZE, SHADOW_MAP_SIZE);
+        Covered {
+            water: covered_rect(water, r, self.camera.view(), proj, self.targets.water_size),
+            shadow: if self.enabled.shadows {
+                covered_rect(water, r, self.light.view, self.light.proj, shadow_size)
+            } else {
+                Rect::whole(shadow_size)
+            },
+        }
     }
 
     fn draw_solids(&self, rp: &mut wgpu::RenderPass<'_>) {
@@ -525,7 +555,13 @@ impl Renderer {
         }
     }
 
-    fn encode(&self, encoder: &mut wgpu::CommandEncoder, pass: Pass, output: &wgpu::TextureView) {
+    fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pass: Pass,
+        output: &wgpu::TextureView,
+        covered: &Covered,
+    ) {
         let t = &self.targets;
         let p = &self.pipelines;
         match pass {
@@ -560,7 +596,10 @@ impl Renderer {
                     rp.set_pipeline(pl);
                     self.draw_particles(&mut rp);
                 }
-                if let Some(((_, merge), (_, group))) = splat {
+                if let Some(((_, merge), (_, group))) = splat
+                    && !covered.shadow.is_empty()
+                {
+                    covered.shadow.scissor(&mut rp);
                     rp.set_bind_group(1, &self.particles_group, &[]);
                     rp.set_bind_group(2, group, &[]);
                     rp.set_pipeline(merge);
@@ -622,6 +661,10 @@ impl Renderer {
                     color_attachments: &targets,
                     ..Default::default()
                 });
+                if covered.water.is_empty() {
+                    return;
+                }
+                covered.water.scissor(&mut rp);
                 rp.set_bind_group(0, &self.globals_group, &[]);
                 rp.set_bind_group(1, &self.particles_group, &[]);
                 rp.set_bind_group(2, &buffers.group, &[]);
@@ -665,6 +708,10 @@ impl Renderer {
                         color_attachments: &[colour_attachment(target)],
                         ..Default::default()
                     });
+                    if covered.water.is_empty() {
+                        continue;
+                    }
+                    covered.water.scissor(&mut rp);
                     rp.set_bind_group(0, &self.globals_group, &[]);
                     rp.set_bind_group(1, group, &[]);
                     rp.set_pipeline(pipeline);
@@ -677,6 +724,10 @@ impl Renderer {
                     color_attachments: &[colour_attachment(&t.surface)],
                     ..Default::default()
                 });
+                if covered.water.is_empty() {
+                    return;
+                }
+                covered.water.scissor(&mut rp);
                 rp.set_bind_group(0, &self.globals_group, &[]);
                 rp.set_bind_group(1, &self.shadow_read_group, &[]);
                 rp.set_bind_group(2, &t.surface_group, &[]);
