@@ -380,7 +380,9 @@ fn bench_stall(target: usize, args: &BenchArgs) -> Result<(), String> {
 }
 
 /// `wcsph bench`.
-/// `wcsph bench --render N`: the renderer's frame time on the bench dam break.
+/// `wcsph bench --render N`: the renderer's frame time on the bench dam break,
+/// seen from the scene's camera and from close up (the column filling most of
+/// the view: the passes that shade only water texels then cost the most).
 fn bench_render(target: usize, args: &BenchArgs) -> Result<(), String> {
     let scene = solver::bench::dam_break_scene(target);
     let sim = solver::simulation::Simulation::new(&scene)?;
@@ -388,25 +390,55 @@ fn bench_render(target: usize, args: &BenchArgs) -> Result<(), String> {
     sim.write_particles(&mut particles);
     let desc = common::view::describe(&scene)?;
     let size = (1280, 720);
-    let t = renderer::bench::frame_times(desc, &particles, size, args.steps.clamp(1, 50) as usize)?;
-    println!(
-        "render: {} particles at {}x{} on {}, median of {} frames",
-        particles.len(),
-        size.0,
-        size.1,
-        t.adapter,
-        args.steps.clamp(1, 50)
-    );
-    for (pass, d) in &t.passes {
-        println!("  {:<22} {:>8.1} ms", pass.name(), d.as_secs_f64() * 1e3);
+    let repeats = args.steps.clamp(1, 50) as usize;
+    let close = close_up(&desc, &particles);
+    for (view, desc) in [("the scene's camera", desc), ("close up", close)] {
+        let t = renderer::bench::frame_times(desc, &particles, size, repeats)?;
+        println!(
+            "render: {} particles at {}x{} on {}, {view}, median of {repeats} frames",
+            particles.len(),
+            size.0,
+            size.1,
+            t.adapter,
+        );
+        for (pass, d) in &t.passes {
+            println!("  {:<22} {:>8.1} ms", pass.name(), d.as_secs_f64() * 1e3);
+        }
+        println!(
+            "  {:<22} {:>8.1} ms  ({:.1} frames/s)",
+            "frame",
+            t.total.as_secs_f64() * 1e3,
+            1.0 / t.total.as_secs_f64()
+        );
     }
-    println!(
-        "  {:<22} {:>8.1} ms  ({:.1} frames/s)",
-        "frame",
-        t.total.as_secs_f64() * 1e3,
-        1.0 / t.total.as_secs_f64()
-    );
     Ok(())
+}
+
+/// `desc` with its camera moved along its line of sight towards the particles'
+/// bounding box until the box's bounding sphere fills the view's height.
+fn close_up(
+    desc: &common::view::SceneDescription,
+    particles: &[common::messages::FluidParticle],
+) -> common::view::SceneDescription {
+    let mut close = desc.clone();
+    let Some(first) = particles.first() else {
+        return close;
+    };
+    let (mut lo, mut hi) = (first.x, first.x);
+    for p in particles {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p.x[k]);
+            hi[k] = hi[k].max(p.x[k]);
+        }
+    }
+    let centre: [f32; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let radius = 0.5 * (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f32>().sqrt();
+    let back: [f32; 3] = std::array::from_fn(|k| desc.camera.eye[k] - desc.camera.target[k]);
+    let length = back.iter().map(|b| b * b).sum::<f32>().sqrt().max(1e-6);
+    let distance = radius / (0.5 * desc.camera.fov.to_radians()).sin();
+    close.camera.target = centre;
+    close.camera.eye = std::array::from_fn(|k| centre[k] + back[k] / length * distance);
+    close
 }
 
 pub fn bench(args: BenchArgs) -> ExitCode {
