@@ -497,7 +497,7 @@ fn a_blow_up_stops_the_run_with_a_diagnostic_and_keeps_the_frames_written() {
 
 #[test]
 fn a_time_step_at_the_acoustic_bound_stays_stable() {
-    // cfl = 1: dt = h / (c0 + v_max), the bound itself (the default is 0.4 of it).
+    // cfl = 1: dt = h / (c0 + v_max), the bound itself (the default is 0.5 of it).
     let out = wcsph()
         .args([
             "run",

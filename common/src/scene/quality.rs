@@ -47,7 +47,7 @@ impl Quality {
     /// The settings the preset gives where the scene sets none: dotted key, TOML value.
     pub fn settings(self) -> &'static [(&'static str, &'static str)] {
         match self {
-            Quality::Preview => &[("physics.cfl", "0.6")],
+            Quality::Preview => &[("physics.c0_factor", "5.0")],
             Quality::Production => &[],
             Quality::Validation => &[],
         }
@@ -110,12 +110,12 @@ mod tests {
     fn a_preset_scales_the_spacing_and_fills_only_what_the_scene_leaves_unset() {
         let t = applied("quality = \"preview\"\nspacing = 0.01\n");
         assert_eq!(t["spacing"].as_float(), Some(0.02));
-        assert_eq!(t["physics"]["cfl"].as_float(), Some(0.6));
-        let t = applied("quality = \"preview\"\nspacing = 1\n[physics]\ncfl = 0.3\n");
+        assert_eq!(t["physics"]["c0_factor"].as_float(), Some(5.0));
+        let t = applied("quality = \"preview\"\nspacing = 1\n[physics]\nc0_factor = 12.0\n");
         assert_eq!(t["spacing"].as_float(), Some(2.0));
         assert_eq!(
-            t["physics"]["cfl"].as_float(),
-            Some(0.3),
+            t["physics"]["c0_factor"].as_float(),
+            Some(12.0),
             "the scene's own value wins"
         );
         let t = applied("quality = \"validation\"\nspacing = 0.01\n");
