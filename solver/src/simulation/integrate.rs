@@ -1,6 +1,6 @@
-//! Steps 5-7: the extremes that set dt, symplectic Euler with the collision
-//! step, the particles that leave the domain, the push out of box obstacles,
-//! and the blow-up diagnostic.
+//! Steps 5-7: the extremes that set dt, symplectic Euler, the boundary
+//! conditions (the collision with boundary samples, the particles that leave the
+//! domain, the push out of box obstacles), and the blow-up diagnostic.
 
 use super::*;
 
@@ -33,13 +33,29 @@ impl Simulation {
         (v2.sqrt(), a2.sqrt(), worst)
     }
 
-    /// Steps 6 and 7: symplectic Euler, then the boundary conditions: a particle
-    /// that came closer than half a spacing to a boundary sample's surface (within
-    /// the sample's patch) is put back on it with its normal velocity removed.
-    /// Returns how many particles are outside the domain box now (they leave the
-    /// simulation: `remove_outside_domain`).
-    pub(super) fn integrate(&mut self, dt: f32) -> usize {
+    /// Step 6: symplectic Euler, `v += a dt`, then `x += v dt` with the new
+    /// velocity.
+    pub(super) fn integrate(&mut self, dt: f32) {
         self.last_dt = dt;
+        let f = &mut self.fluid;
+        f.x.par_chunks_mut(BLOCK)
+            .zip(f.v.par_chunks_mut(BLOCK))
+            .zip(f.a.par_chunks(BLOCK))
+            .for_each(|((x_blk, v_blk), a_blk)| {
+                for ((x, v), a) in x_blk.iter_mut().zip(v_blk.iter_mut()).zip(a_blk) {
+                    *v += *a * dt;
+                    *x += *v * dt;
+                }
+            });
+    }
+
+    /// Step 7: the boundary conditions after the move of step 6 (over `dt`). A
+    /// particle that came closer than half a spacing to a boundary sample's
+    /// surface (within the sample's patch) is put back on it with its normal
+    /// velocity removed; a two-sided sample (a plane) faces the side the
+    /// particle came from. Returns how many particles are outside the domain box
+    /// now (they leave the simulation: `remove_outside_domain`).
+    pub(super) fn keep_off_boundaries(&mut self, dt: f32) -> usize {
         let (lo, hi) = (self.params.domain_min, self.params.domain_max);
         let dx = self.params.spacing;
         let d_min = 0.5 * dx;
@@ -54,19 +70,12 @@ impl Simulation {
         let f = &mut self.fluid;
         f.x.par_chunks_mut(BLOCK)
             .zip(f.v.par_chunks_mut(BLOCK))
-            .zip(f.a.par_chunks(BLOCK))
             .enumerate()
-            .map(|(blk, ((x_blk, v_blk), a_blk))| {
+            .map(|(blk, (x_blk, v_blk))| {
                 let mut outside = 0;
-                for (k, ((x, v), a)) in x_blk
-                    .iter_mut()
-                    .zip(v_blk.iter_mut())
-                    .zip(a_blk)
-                    .enumerate()
-                {
-                    let x_old = *x;
-                    *v += *a * dt;
-                    *x += *v * dt;
+                for (k, (x, v)) in x_blk.iter_mut().zip(v_blk.iter_mut()).enumerate() {
+                    // Where step 6 moved it from.
+                    let x_old = *x - *v * dt;
                     nb.boundary(blk * BLOCK + k).each(|kb| {
                         let kb = kb as usize;
                         let mut n = b.n[kb];

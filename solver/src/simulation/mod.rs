@@ -11,7 +11,9 @@
 //! 5. the time step from the acoustic, viscous and force limits;
 //! 6. symplectic Euler: v += a dt, then x += v dt with the new velocity
 //!    (the thesis's line 9 uses the old velocity, which is unstable);
-//! 7. boundary conditions: the domain box as a last-resort wall.
+//! 7. boundary conditions: a particle closer than half a spacing to a boundary
+//!    sample is put back on it; one outside the domain box is removed and
+//!    counted; one inside a box obstacle is put back in front of it and counted.
 //!
 //! `Simulation::step` below lists the stages; each lives in a file named after it:
 //! `density.rs` (steps 1-2), `pressure.rs` (step 3), `effect_stages.rs` (steps 4
@@ -300,8 +302,9 @@ impl Simulation {
         let t6 = Instant::now();
         self.send_body_forces(dt)?;
         let t7 = Instant::now();
+        self.integrate(dt);
         let (mut spilled, mut leaked) = (0, 0);
-        if self.integrate(dt) > 0 {
+        if self.keep_off_boundaries(dt) > 0 {
             (spilled, leaked) = self.remove_outside_domain();
             self.fit_sort_buffers();
         }
