@@ -16,6 +16,7 @@ const PARTICLES: &str = include_str!("shaders/particles.wgsl");
 const SMOOTH: &str = include_str!("shaders/smooth.wgsl");
 const SURFACE: &str = include_str!("shaders/surface.wgsl");
 const COMPOSITE: &str = include_str!("shaders/composite.wgsl");
+const CENTRES: &str = include_str!("shaders/centres.wgsl");
 const SPLAT: &str = include_str!("shaders/splat.wgsl");
 const SHADOW_SPLAT: &str = include_str!("shaders/shadow_splat.wgsl");
 
@@ -281,7 +282,7 @@ impl Pipelines {
     ) -> Self {
         let b = Builder { device };
         let mesh_module = b.module("mesh", &[GLOBALS, SHADOW_LOOKUP, MESH]);
-        let particle_module = b.module("particles", &[GLOBALS, PARTICLES]);
+        let particle_module = b.module("particles", &[GLOBALS, CENTRES, PARTICLES]);
         let composite_module = b.module("composite", &[GLOBALS, COMPOSITE]);
         let only_globals = b.layout(&[&layouts.globals]);
         let particle_layout = b.layout(&[&layouts.globals, &layouts.particles]);
@@ -320,7 +321,7 @@ impl Pipelines {
             })
         };
         let shadow_splat = (enabled.shadows && enabled.splat).then(|| {
-            let module = b.module("shadow splat", &[GLOBALS, SHADOW_SPLAT]);
+            let module = b.module("shadow splat", &[GLOBALS, CENTRES, SHADOW_SPLAT]);
             let layout = b.layout(&[&layouts.globals, &layouts.particles, &layouts.shadow_splat]);
             let merge = b.build(Spec {
                 label: "shadow splat: merge",
@@ -408,7 +409,7 @@ impl Pipelines {
             })
         });
         let splat_water = enabled.splat.then(|| {
-            let module = b.module("splat", &[GLOBALS, SPLAT]);
+            let module = b.module("splat", &[GLOBALS, CENTRES, SPLAT]);
             let layout = b.layout(&[&layouts.globals, &layouts.particles, &layouts.splat]);
             let splat = compute("water splat", &module, "cs_water", &layout);
             let with_thickness = [

@@ -163,30 +163,14 @@ struct Splat {
 
 impl Splat {
     fn new(device: &wgpu::Device, layouts: &Layouts, water_size: (u32, u32)) -> Self {
-        let buffer = |label| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: (water_size.0.max(1) * water_size.1.max(1)) as u64 * 4,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
-        let depth_bits = buffer("water splat: depth");
-        let thickness_fixed = buffer("water splat: thickness");
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("water splat"),
-            layout: &layouts.splat,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: depth_bits.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: thickness_fixed.as_entire_binding(),
-                },
-            ],
-        });
+        let depth_bits = splat_buffer(device, "water splat: depth", water_size);
+        let thickness_fixed = splat_buffer(device, "water splat: thickness", water_size);
+        let group = buffer_group(
+            device,
+            "water splat",
+            &layouts.splat,
+            &[&depth_bits, &thickness_fixed],
+        );
         Self {
             depth_bits,
             thickness_fixed,
@@ -259,14 +243,7 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let globals_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
-            layout: &layouts.globals,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: globals.as_entire_binding(),
-            }],
-        });
+        let globals_group = buffer_group(device, "globals", &layouts.globals, &[&globals]);
         // Without shadows, a 1x1 map stands in for the bindings.
         let shadow_size = if enabled.shadows { SHADOW_MAP_SIZE } else { 1 };
         let shadow_map = texture(
@@ -277,20 +254,8 @@ impl Renderer {
             ATTACH_AND_READ,
         );
         let shadow_splat = pipelines.shadow_splat.as_ref().map(|_| {
-            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("shadow splat"),
-                size: shadow_size as u64 * shadow_size as u64 * 4,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("shadow splat"),
-                layout: &layouts.shadow_splat,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: buffer.as_entire_binding(),
-                }],
-            });
+            let buffer = splat_buffer(device, "shadow splat", (shadow_size, shadow_size));
+            let group = buffer_group(device, "shadow splat", &layouts.shadow_splat, &[&buffer]);
             (buffer, group)
         });
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -805,6 +770,39 @@ fn depth_attachment(
     }
 }
 
+/// A storage buffer of one `u32` per texel of a buffer of `size`, which a splat
+/// pass writes (cleared each frame).
+fn splat_buffer(device: &wgpu::Device, label: &str, size: (u32, u32)) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.0.max(1) as u64 * size.1.max(1) as u64 * 4,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// A bind group of `buffers` at bindings 0, 1, ...
+fn buffer_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
+        .iter()
+        .enumerate()
+        .map(|(k, b)| wgpu::BindGroupEntry {
+            binding: k as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
 fn particle_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("particles"),
@@ -819,14 +817,7 @@ fn particle_group(
     layouts: &Layouts,
     buffer: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("particles"),
-        layout: &layouts.particles,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: buffer.as_entire_binding(),
-        }],
-    })
+    buffer_group(device, "particles", &layouts.particles, &[buffer])
 }
 
 impl Targets {

@@ -30,12 +30,9 @@ const CORNERS: array<vec2<f32>, 3> = array<vec2<f32>, 3>(
     vec2<f32>(-1.7320508, -1.0), vec2<f32>(1.7320508, -1.0), vec2<f32>(0.0, 2.0)
 );
 
-// The centres, x y z each (the water's particles first, then the spray and foam).
-@group(1) @binding(0) var<storage, read> centres: array<f32>;
-
+// The centre of the particle whose corner vertex `v` is (centres.wgsl).
 fn centre(v: u32) -> vec3<f32> {
-    let i = 3u * (v / 3u);
-    return vec3<f32>(centres[i], centres[i + 1u], centres[i + 2u]);
+    return particle_centre(v / 3u);
 }
 
 // Drawn radius of a spray or foam point, in particle radii.

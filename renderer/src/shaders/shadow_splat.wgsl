@@ -8,8 +8,6 @@
 // `atomicMax` on its bits; a full-screen pass then writes it into the shadow
 // map's depth, tested against the solids drawn there.
 
-@group(1) @binding(0) var<storage, read> centres: array<f32>;
-
 // Per shadow map texel, row by row.
 @group(2) @binding(0) var<storage, read_write> shadow_bits: array<atomic<u32>>;
 
@@ -20,7 +18,7 @@ fn cs_shadow(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let r = g.params.x;
-    let c = (g.light_view * vec4<f32>(centres[3u * i], centres[3u * i + 1u], centres[3u * i + 2u], 1.0)).xyz;
+    let c = (g.light_view * vec4<f32>(particle_centre(i), 1.0)).xyz;
     let clip = g.light_proj * vec4<f32>(c.xy, c.z + r, 1.0);
     let depth = clip.z / clip.w;
     if depth < 0.0 || depth > 1.0 {

@@ -16,8 +16,6 @@
 // plane through the sphere's front, facing the camera, as in particles.wgsl):
 // the coverage and values a rasteriser computes there.
 
-@group(1) @binding(0) var<storage, read> centres: array<f32>;
-
 // Per water pixel, row by row at the water buffers' width.
 @group(2) @binding(0) var<storage, read_write> depth_bits: array<atomic<u32>>;
 @group(2) @binding(1) var<storage, read_write> thickness_fixed: array<atomic<u32>>;
@@ -34,7 +32,7 @@ fn cs_water(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let r = g.params.x;
-    let c = (g.view * vec4<f32>(centres[3u * i], centres[3u * i + 1u], centres[3u * i + 2u], 1.0)).xyz;
+    let c = (g.view * vec4<f32>(particle_centre(i), 1.0)).xyz;
     // The impostor's plane, at the sphere's front; nothing behind the eye.
     let front = -(c.z + r);
     if front <= 1e-4 {
