@@ -520,6 +520,29 @@ impl Renderer {
         }
     }
 
+    /// A splat pass over the water's particles, one invocation each, writing
+    /// into the buffers of `group` (cleared before).
+    fn dispatch_splat(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pass: Pass,
+        pipeline: &wgpu::ComputePipeline,
+        group: &wgpu::BindGroup,
+    ) {
+        if self.water_count == 0 {
+            return;
+        }
+        let mut cp = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(pass.name()),
+            timestamp_writes: None,
+        });
+        cp.set_pipeline(pipeline);
+        cp.set_bind_group(0, &self.globals_group, &[]);
+        cp.set_bind_group(1, &self.particles_group, &[]);
+        cp.set_bind_group(2, group, &[]);
+        cp.dispatch_workgroups(self.water_count.div_ceil(SPLAT_GROUP), 1, 1);
+    }
+
     fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -534,17 +557,7 @@ impl Renderer {
                 let splat = p.shadow_splat.as_ref().zip(self.shadow_splat.as_ref());
                 if let Some(((pl, _), (buffer, group))) = splat {
                     encoder.clear_buffer(buffer, 0, None);
-                    if self.water_count > 0 {
-                        let mut cp = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                            label: Some(pass.name()),
-                            timestamp_writes: None,
-                        });
-                        cp.set_pipeline(pl);
-                        cp.set_bind_group(0, &self.globals_group, &[]);
-                        cp.set_bind_group(1, &self.particles_group, &[]);
-                        cp.set_bind_group(2, group, &[]);
-                        cp.dispatch_workgroups(self.water_count.div_ceil(SPLAT_GROUP), 1, 1);
-                    }
+                    self.dispatch_splat(encoder, pass, pl, group);
                 }
                 let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some(pass.name()),
@@ -606,17 +619,7 @@ impl Renderer {
                 if t.thickness.is_some() {
                     encoder.clear_buffer(&buffers.thickness_fixed, 0, None);
                 }
-                if self.water_count > 0 {
-                    let mut cp = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some(pass.name()),
-                        timestamp_writes: None,
-                    });
-                    cp.set_pipeline(splat);
-                    cp.set_bind_group(0, &self.globals_group, &[]);
-                    cp.set_bind_group(1, &self.particles_group, &[]);
-                    cp.set_bind_group(2, &buffers.group, &[]);
-                    cp.dispatch_workgroups(self.water_count.div_ceil(SPLAT_GROUP), 1, 1);
-                }
+                self.dispatch_splat(encoder, pass, splat, &buffers.group);
                 let mut targets = vec![colour_attachment(&t.raw_depth)];
                 if let Some(view) = &t.thickness {
                     targets.push(colour_attachment(view));
