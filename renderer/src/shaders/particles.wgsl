@@ -3,9 +3,11 @@
 // than a quad of two: a CPU rasteriser's cost follows the triangles). The
 // vertex shaders read the centres from a storage buffer, vertex 3 i + k being
 // corner k of particle i: one draw of 3 n vertices, not n instances of 3, which
-// a CPU rasteriser runs as n small draws. Four uses: the water's depth (linear
-// view depth, nearest sphere), its thickness (additive), the shadow map, and
-// the spray and foam drawn as small bright points.
+// a CPU rasteriser runs as n small draws. The spray and foam are always drawn
+// here, as small bright points; the water's depth (linear view depth, nearest
+// sphere), its thickness (additive) and its disks in the shadow map are drawn
+// here only on the reference path (RenderOptions::rasterise_particles), which
+// the splat passes (splat.wgsl, shadow_splat.wgsl) are tested against.
 //
 // Spray and foam (after Ihmsen et al. 2012, who classify particles by their
 // number of fluid neighbours): a particle whose density (the solver's kernel sum
